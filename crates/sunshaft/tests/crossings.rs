@@ -48,7 +48,7 @@ fn beam(spread: f64) -> Beam {
 fn renderer(b: &Beam, ray: &Ray) -> (Rgb, usize) {
     let mut sum = Rgb::ZERO;
     let mut n = 0;
-    trace_beam(b, ray, &medium(), SideMethod::Exact, None, &mut Workspace::default(), |c| {
+    trace_beam(b, ray, &medium(), SideMethod::Exact, None, None, &mut Workspace::default(), |c| {
         sum += c.value;
         n += 1;
     });

@@ -1,6 +1,6 @@
 //! Two ways of computing the same image must agree: the BVH against the brute force over
-//! every beam (same beam cut-off, so to rounding), and the exact side intersections
-//! against the thesis's secant iteration.
+//! every beam (same beam cut-off, so to rounding), and the sweep in depth against the
+//! events along the ray found by the thesis's secant iteration.
 
 mod common;
 
@@ -55,13 +55,21 @@ fn bvh_equals_brute_force() {
     }
 }
 
+/// `exact` sweeps each beam in depth (one smooth integral in s per preimage branch);
+/// `secant` finds the thesis's events along r and integrates in r, fold peaks and all: two
+/// independent computations of one image. The physical model's quadratures are each good
+/// to 0.1% per stretch (SPEC.md asks 0.5%); the thesis model's eq. 3.6 between the same
+/// branch ends agrees to rounding.
 #[test]
-fn secant_agrees_with_exact() {
-    let exact = wavy(&["render.intersection=exact"]);
-    let secant = wavy(&["render.intersection=secant", "render.max_iterations=32"]);
-    let (abs, rel) = compare(&exact, &secant);
-    eprintln!("secant vs exact: {abs:.1e} of peak, {rel:.1e} relative");
-    assert!(abs < 1e-5 && rel < 1e-5, "{abs} {rel}");
+fn sweep_in_depth_agrees_with_events_in_r() {
+    for (model, tol) in [("physical", 1e-3), ("thesis", 1e-6)] {
+        let m = format!("water.model={model}");
+        let exact = wavy(&[&m, "render.intersection=exact"]);
+        let secant = wavy(&[&m, "render.intersection=secant", "render.max_iterations=32"]);
+        let (abs, rel) = compare(&exact, &secant);
+        eprintln!("{model}: secant vs exact: {abs:.1e} of peak, {rel:.1e} relative");
+        assert!(abs < tol && rel < tol, "{model}: {abs} {rel}");
+    }
 }
 
 /// The integrable peak at a fold must not turn into a firefly: below a strongly focusing

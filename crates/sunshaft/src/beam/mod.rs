@@ -9,6 +9,7 @@ pub mod build;
 pub mod intersect;
 pub mod optics;
 pub mod poly;
+pub mod sweep;
 
 pub use build::{BeamBuild, BeamSettings, build_beams};
 

@@ -2,11 +2,14 @@
 //! the `physical` model integrates the exact fluence with adaptive quadrature
 //! ([`quadrature`]); the `thesis` model is the thesis's eq. 3.6 ([`thesis`]).
 
+pub mod fastexp;
 pub mod quadrature;
+pub mod sweep;
 pub mod thesis;
 
 use crate::beam::intersect::{Ray, Scratch, SideMethod, Span, spans};
 use crate::beam::optics::hg_phase;
+use crate::beam::sweep::{Piece, Sweep, pieces};
 use crate::beam::{Beam, Preimage};
 use crate::scene::{Model, Rgb};
 
@@ -28,7 +31,8 @@ pub struct Medium {
     pub irradiance: Rgb,
 }
 
-/// Per-element exponential of an RGB triple.
+/// Per-element exponential of an RGB triple (the C library's; the renderer uses
+/// [`fastexp::exp_rgb`]).
 #[inline]
 pub fn exp_rgb(v: Rgb) -> Rgb {
     Rgb::new(v.x.exp(), v.y.exp(), v.z.exp())
@@ -39,6 +43,7 @@ pub fn exp_rgb(v: Rgb) -> Rgb {
 pub struct Workspace {
     scratch: Scratch,
     spans: Vec<Span>,
+    pieces: Vec<Piece>,
 }
 
 /// One crossed stretch of one beam and the light it scatters toward the camera: the unit
@@ -50,9 +55,51 @@ pub struct Contribution {
 }
 
 /// The light that `beam` scatters toward the camera along `ray`, stretch by stretch:
-/// `sink` receives each crossed stretch with its value. `start_inside` is passed on to
-/// [`spans`].
+/// `sink` receives each crossed stretch with its value.
+///
+/// With exact side crossings the chord is swept in depth ([`crate::beam::sweep`]: one
+/// stretch per preimage branch, each monotone in r); where that is ill-conditioned, and for
+/// the thesis's secant method, by events in r ([`trace_beam_in_r`]). `camera_cubic` is the
+/// beam cubic at the ray's origin if the caller has it ([`Beam::cubic`]); `start_inside`
+/// is passed on to [`spans`].
+#[allow(clippy::too_many_arguments)]
 pub fn trace_beam(
+    beam: &Beam,
+    ray: &Ray,
+    medium: &Medium,
+    method: SideMethod,
+    camera_cubic: Option<[f64; 4]>,
+    start_inside: Option<bool>,
+    ws: &mut Workspace,
+    mut sink: impl FnMut(Contribution),
+) {
+    if method == SideMethod::Exact {
+        let sw = Sweep::new(beam, ray, camera_cubic.unwrap_or_else(|| beam.cubic(ray.origin)));
+        ws.pieces.clear();
+        if pieces(beam, ray, &sw, &mut ws.pieces) {
+            for p in &ws.pieces {
+                let value = match medium.model {
+                    Model::Physical => sweep::physical_piece(beam, ray, medium, &sw, p),
+                    Model::Thesis => sweep::thesis_piece(beam, medium, p),
+                };
+                sink(Contribution { span: piece_span(p), value });
+            }
+            return;
+        }
+    }
+    trace_beam_in_r(beam, ray, medium, method, start_inside, ws, sink);
+}
+
+/// A swept piece as a stretch of the ray (one preimage, ends in increasing r).
+fn piece_span(p: &Piece) -> Span {
+    let forward = p.r0 <= p.r1;
+    let (a, b, fold_a, fold_b) = if forward { (p.r0, p.r1, p.fold0, p.fold1) } else { (p.r1, p.r0, p.fold1, p.fold0) };
+    Span { a, b, fold_a, fold_b, count: 1, s_mid: 0.5 * (p.s0 + p.s1), enter: None, leave: None }
+}
+
+/// [`trace_beam`] by events along r ([`spans`]): the thesis's side crossings, and the
+/// reference for the sweep.
+pub fn trace_beam_in_r(
     beam: &Beam,
     ray: &Ray,
     medium: &Medium,
@@ -147,5 +194,5 @@ pub fn physical_integrand(beam: &Beam, medium: &Medium, w: glam::DVec3, r: f64, 
     let cos = -p.d.dot(w) / dl;
     let phi = beam.flux * p.fluence_per_flux();
     let path = r + p.s * dl;
-    medium.sigma_s * phi * hg_phase(cos, medium.phase_g) * exp_rgb(-medium.sigma_t * path)
+    medium.sigma_s * phi * hg_phase(cos, medium.phase_g) * fastexp::exp_rgb(-medium.sigma_t * path)
 }

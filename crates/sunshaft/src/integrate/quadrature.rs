@@ -63,6 +63,12 @@ pub fn integrate(span: &Span, tol: f64, noise: f64, f: &impl Fn(f64) -> Rgb) -> 
     piece(&g, 0.0, 1.0, tol, MAX_DEPTH)
 }
 
+/// ∫_a^b f(x) dx of a smooth f, to relative accuracy `tol` (no end peaks).
+pub fn integrate_smooth(a: f64, b: f64, tol: f64, f: &impl Fn(f64) -> Rgb) -> Rgb {
+    let len = b - a;
+    piece(&|u: f64| f(a + len * u) * len, 0.0, 1.0, tol, MAX_DEPTH)
+}
+
 fn piece(g: &impl Fn(f64) -> Rgb, u0: f64, u1: f64, tol: f64, depth: u32) -> Rgb {
     let h = u1 - u0;
     let g2 = (g(u0 + h * G2_X[0]) + g(u0 + h * G2_X[1])) * (0.5 * h);

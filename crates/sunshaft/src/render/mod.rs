@@ -55,7 +55,8 @@ impl Tracer {
         stats.beam_tests = cands.len() as u64;
         for &b in cands {
             let start_inside = scene.camera_inside.as_ref().map(|v| v[b as usize]);
-            trace_beam(&scene.beams[b as usize], ray, &scene.medium, scene.method, start_inside, &mut self.ws, |c| {
+            let beam = &scene.beams[b as usize];
+            trace_beam(beam, ray, &scene.medium, scene.method, None, start_inside, &mut self.ws, |c| {
                 stats.crossings += 1;
                 sink(b, c)
             });

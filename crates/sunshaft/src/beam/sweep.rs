@@ -1,0 +1,281 @@
+//! Ray/beam crossings swept in depth (SPEC.md, Intersections): the default, and the fast way.
+//!
+//! For each s the ray's line X(r) = C + r w meets the plane of the caustic triangle T(s) at
+//! r(s) = −H(s)/G(s), with H(s) = (C − P0 − s t0)·(e1×e2)(s) (the beam cubic at C) and
+//! G(s) = w·(e1×e2)(s), and it meets the plane at barycentric coordinates λ_k(s) = u_k(s)/G(s),
+//! where u_k(s) = w·((P_i + s t_i − C) × (P_j + s t_j − C)) for the edge (i, j) opposite vertex
+//! k (the Plücker form of a ray/triangle test). The u_k are quadratics in s and sum to G. So
+//! the ray is in the beam at r(s) exactly where the three u_k share one sign: the s between
+//! the roots of three quadratics. No cubic is solved, no point is tested, and every point of
+//! the chord is met once per preimage: where two preimages merge (a fold), r(s) turns back,
+//! since dr/ds = J/G with the Jacobian J = d·(e1×e2) (differentiate X(r(s)) = x(λ(s), s) and
+//! dot with e1×e2). The single-scattering integral becomes an integral over s whose integrand
+//! φ·|dr/ds| = Φ·2|d|/|G| is smooth through a fold ([`crate::integrate::sweep`]).
+//!
+//! Where the ray is nearly perpendicular to the beam (|G| ≪ |w||e1×e2|: the line lies almost
+//! in one caustic triangle's plane, and a whole chord maps to a sliver of s), the sweep is
+//! ill-conditioned; [`pieces`] says so, and the caller uses the events in r ([`super::intersect`]).
+
+use super::intersect::Ray;
+use super::{Beam, poly};
+
+/// Below this |cos| between the ray and the caustic triangles' normal the sweep hands over
+/// to the events in r. Rounding in λ = u/G grows like 1/|cos|; at 10⁻³ it is still far below
+/// 10⁻¹⁰, and rays this close to perpendicular are rare.
+pub const MIN_COS: f64 = 1e-3;
+
+/// The ray as the beam's caustic triangles see it: the polynomials in s of the module text.
+#[derive(Debug, Clone, Copy)]
+pub struct Sweep {
+    /// u_k(s) = Σ_m u[k][m] s^m, k the vertex opposite the edge.
+    pub u: [[f64; 3]; 3],
+    /// G(s) = Σ_k u_k(s).
+    pub g: [f64; 3],
+    /// H(s), the beam cubic at the ray's origin.
+    pub h: [f64; 4],
+}
+
+/// A piece of a chord through the beam: s runs from s0 to s1 (s0 < s1), and r(s) runs
+/// monotonically from r0 to r1 (either way), inside the ray's range.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Piece {
+    pub s0: f64,
+    pub s1: f64,
+    pub r0: f64,
+    pub r1: f64,
+    /// Whether the piece ends (at s0, at s1) on the fold surface, where r(s) turns back.
+    pub fold0: bool,
+    pub fold1: bool,
+}
+
+impl Sweep {
+    /// The polynomials for `ray` and `beam`. `h` is the beam cubic at the ray's origin
+    /// ([`Beam::cubic`]), which the caller may have computed once for a pinhole camera.
+    #[inline]
+    pub fn new(beam: &Beam, ray: &Ray, h: [f64; 4]) -> Self {
+        let w = ray.dir;
+        let a = beam.p.map(|p| p - ray.origin);
+        let wa = a.map(|ai| w.cross(ai));
+        let wt = beam.t.map(|ti| w.cross(ti));
+        // u_k for the edge (i, j): (w×A_i)·A_j + s ((w×A_i)·t_j + (w×t_i)·A_j) + s² (w×t_i)·t_j.
+        let edge = |i: usize, j: usize| [wa[i].dot(a[j]), wa[i].dot(beam.t[j]) + wt[i].dot(a[j]), wt[i].dot(beam.t[j])];
+        let u = [edge(1, 2), edge(2, 0), edge(0, 1)];
+        let g = std::array::from_fn(|m| u[0][m] + u[1][m] + u[2][m]);
+        Sweep { u, g, h }
+    }
+
+    /// G(s).
+    #[inline]
+    pub fn g_at(&self, s: f64) -> f64 {
+        (self.g[2] * s + self.g[1]) * s + self.g[0]
+    }
+
+    /// r(s) = −H(s)/G(s), where the ray's line meets the plane of T(s).
+    #[inline]
+    pub fn r_at(&self, s: f64) -> f64 {
+        -poly::eval(&self.h, s) / self.g_at(s)
+    }
+
+    /// The barycentric coordinates λ(s) of that point, and G(s).
+    #[inline]
+    pub fn lambda_at(&self, s: f64) -> ([f64; 3], f64) {
+        let g = self.g_at(s);
+        let inv = 1.0 / g;
+        (self.u.map(|c| ((c[2] * s + c[1]) * s + c[0]) * inv), g)
+    }
+
+    /// The signs of the three u_k at s: +1 if all positive, −1 if all negative, else 0.
+    #[inline]
+    fn side(&self, s: f64) -> i8 {
+        let v = self.u.map(|c| (c[2] * s + c[1]) * s + c[0]);
+        if v[0] > 0.0 && v[1] > 0.0 && v[2] > 0.0 {
+            1
+        } else if v[0] < 0.0 && v[1] < 0.0 && v[2] < 0.0 {
+            -1
+        } else {
+            0
+        }
+    }
+}
+
+/// The pieces of `ray`'s range [r_min, r_max] inside `beam`, in increasing s, appended to
+/// `out`. Returns false, with nothing appended, if the sweep is ill-conditioned (see the
+/// module text): then the caller must use the events in r.
+pub fn pieces(beam: &Beam, ray: &Ray, sw: &Sweep, out: &mut Vec<Piece>) -> bool {
+    let s_max = beam.s_max;
+    // Where some u_k changes sign, with the ends: at most 8 cuts, sorted by insertion.
+    let mut cuts = [0.0f64; 8];
+    cuts[0] = 0.0;
+    let mut n = 1;
+    for c in &sw.u {
+        for &s in poly::quadratic_roots(c[0], c[1], c[2], 0.0, s_max).as_slice() {
+            if s > 0.0 && s < s_max {
+                let mut k = n;
+                while k > 0 && cuts[k - 1] > s {
+                    cuts[k] = cuts[k - 1];
+                    k -= 1;
+                }
+                cuts[k] = s;
+                n += 1;
+            }
+        }
+    }
+    cuts[n] = s_max;
+    n += 1;
+    let start = out.len();
+    let tiny = 1e-13 * (1.0 + s_max);
+    let ill = |s: f64| sw.g_at(s).abs() < MIN_COS * beam.cross_at(s).length() * ray.dir.length();
+    let mut k = 0;
+    while k + 1 < n {
+        let (a, b) = (cuts[k], cuts[k + 1]);
+        k += 1;
+        // Roots of the u_k that (nearly) coincide: where the ray's line lies in a
+        // triangle's plane all three vanish together, and a whole chord would map to this
+        // sliver of s if G is small there.
+        if b - a <= 1e-6 * (1.0 + s_max) && ill(0.5 * (a + b)) {
+            out.truncate(start);
+            return false;
+        }
+        if b - a <= tiny {
+            continue;
+        }
+        let side = sw.side(0.5 * (a + b));
+        if side == 0 {
+            continue;
+        }
+        // Join the following stretches of the same side (a u_k touching zero, or cuts
+        // closer than rounding).
+        let mut b = b;
+        while k + 1 < n && (cuts[k + 1] - cuts[k] <= tiny || sw.side(0.5 * (cuts[k] + cuts[k + 1])) == side) {
+            b = cuts[k + 1];
+            k += 1;
+        }
+        // Conditioning: the ray must not lie (nearly) in a caustic triangle's plane.
+        if [a, 0.5 * (a + b), b].into_iter().any(ill) {
+            out.truncate(start);
+            return false;
+        }
+        interval(beam, ray, sw, a, b, out);
+    }
+    true
+}
+
+/// One s-interval on which the ray's line is inside the triangles: split where r(s) turns
+/// back (the fold, roots of H'G − HG' = −G² dr/ds) and clip each monotone piece to the
+/// ray's range.
+fn interval(beam: &Beam, ray: &Ray, sw: &Sweep, a: f64, b: f64, out: &mut Vec<Piece>) {
+    let (lo, hi) = (a.max(beam.s_fold), b.min(beam.s_fold_end));
+    let mut turns = poly::Roots::default();
+    if lo <= hi {
+        let h = &sw.h;
+        let dh = [h[1], 2.0 * h[2], 3.0 * h[3]];
+        let dg = [sw.g[1], 2.0 * sw.g[2]];
+        let p = poly::mul(&dh, &sw.g);
+        let q = poly::mul(h, &dg);
+        let quartic: [f64; 5] = std::array::from_fn(|k| p[k] - q[k]);
+        turns = poly::roots_in(&quartic, lo, hi);
+    }
+    let mut s0 = a;
+    let mut fold0 = false;
+    for &s1 in turns.as_slice().iter().filter(|&&s| s > a && s < b).chain(std::iter::once(&b)) {
+        let fold1 = s1 < b;
+        clip(ray, sw, s0, s1, fold0, fold1, out);
+        s0 = s1;
+        fold0 = fold1;
+    }
+}
+
+/// A monotone piece [s0, s1], clipped to r ∈ [r_min, r_max].
+fn clip(ray: &Ray, sw: &Sweep, s0: f64, s1: f64, fold0: bool, fold1: bool, out: &mut Vec<Piece>) {
+    let mut p = Piece { s0, s1, r0: sw.r_at(s0), r1: sw.r_at(s1), fold0, fold1 };
+    if !(p.r0.max(p.r1) > ray.r_min && p.r0.min(p.r1) < ray.r_max) {
+        return;
+    }
+    for limit in [ray.r_min, ray.r_max] {
+        // r − limit changes sign on the piece: the crossing is the one root of
+        // H + limit·G (= −G (r − limit)) in it.
+        if (p.r0 - limit) * (p.r1 - limit) < 0.0 {
+            let k = [sw.h[0] + limit * sw.g[0], sw.h[1] + limit * sw.g[1], sw.h[2] + limit * sw.g[2], sw.h[3]];
+            let Some(&s) = poly::roots_in(&k, p.s0, p.s1).as_slice().first() else {
+                continue;
+            };
+            // Keep the side inside the range.
+            let keep_low_s = (limit == ray.r_min) == (p.r0 > limit);
+            if keep_low_s {
+                (p.s1, p.r1, p.fold1) = (s, limit, false);
+            } else {
+                (p.s0, p.r0, p.fold0) = (s, limit, false);
+            }
+        }
+    }
+    if p.s1 > p.s0 {
+        out.push(p);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::beam::build::tests::tilted_beam;
+    use glam::DVec3;
+
+    fn ray_through(from: DVec3, to: DVec3) -> Ray {
+        Ray { origin: from, dir: (to - from).normalize(), r_min: 0.0, r_max: 100.0 }
+    }
+
+    #[test]
+    fn pieces_are_in_the_beam_and_their_ends_on_its_boundary() {
+        for spread in [0.0, 0.1, 0.3] {
+            let beam = tilted_beam(spread);
+            let (mut found, mut handed) = (0, 0);
+            for k in 0..200 {
+                let l = [0.1 + 0.004 * k as f64, 0.5 - 0.002 * k as f64, 0.4 - 0.002 * k as f64];
+                let at = beam.point(l, beam.s_max * (k % 17) as f64 / 17.0);
+                let from = at + DVec3::new(-4.0 + 0.03 * k as f64, 0.5 * ((k % 5) as f64 - 2.0), 3.0);
+                let ray = ray_through(from, at);
+                let sw = Sweep::new(&beam, &ray, beam.cubic(ray.origin));
+                let mut out = Vec::new();
+                if !pieces(&beam, &ray, &sw, &mut out) {
+                    handed += 1;
+                    continue;
+                }
+                for p in &out {
+                    found += 1;
+                    for (s, r) in [(p.s0, p.r0), (0.5 * (p.s0 + p.s1), sw.r_at(0.5 * (p.s0 + p.s1))), (p.s1, p.r1)] {
+                        let x = ray.at(r);
+                        let pre = beam.preimage_at(x, s).or_else(|| {
+                            // At an end λ is on the boundary: allow rounding.
+                            beam.lambda_at(x, s)
+                                .filter(|l| l.iter().all(|&v| v > -1e-7))
+                                .map(|_| beam.preimage_from([1.0 / 3.0; 3], s))
+                        });
+                        assert!(pre.is_some(), "spread {spread}, ray {k}: ({s}, {r}) not in the beam: {p:?}");
+                    }
+                    let (lam, _) = sw.lambda_at(p.s0);
+                    let clipped = p.r0 == ray.r_min || p.r0 == ray.r_max;
+                    let on_edge = lam.iter().any(|l| l.abs() < 1e-9) || p.s0 < 1e-12 || p.fold0 || clipped;
+                    assert!(on_edge, "spread {spread}, ray {k}: start {lam:?} at s {}", p.s0);
+                }
+            }
+            assert!(found > 100 && handed < 10, "spread {spread}: {found} pieces, {handed} rays handed over");
+        }
+    }
+
+    #[test]
+    fn a_ray_in_a_triangles_plane_is_handed_over() {
+        // Parallel directions: every caustic triangle is a translate of the top, and a ray
+        // along the top's edge lies in the plane of the one at s = 2.
+        let beam = tilted_beam(0.0);
+        let side = (beam.p[1] - beam.p[0]).normalize();
+        let at = beam.point([1.0 / 3.0; 3], 2.0);
+        let ray = ray_through(at - 3.0 * side, at);
+        let sw = Sweep::new(&beam, &ray, beam.cubic(ray.origin));
+        assert!(!pieces(&beam, &ray, &sw, &mut Vec::new()));
+        // Tilted out of that plane by more than the threshold, it is swept.
+        let ray = ray_through(at - 3.0 * side + 0.01 * beam.t[0], at);
+        let sw = Sweep::new(&beam, &ray, beam.cubic(ray.origin));
+        let mut out = Vec::new();
+        assert!(pieces(&beam, &ray, &sw, &mut out));
+        assert_eq!(out.len(), 1);
+    }
+}
