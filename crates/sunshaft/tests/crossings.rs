@@ -12,7 +12,7 @@ use glam::{DMat3, DVec3};
 use sunshaft::beam::intersect::{Ray, SideMethod};
 use sunshaft::beam::optics::hg_phase;
 use sunshaft::beam::{Beam, BeamSettings, build::make_beam};
-use sunshaft::integrate::{Medium, Workspace, exp_rgb, physical_integrand, trace_beam};
+use sunshaft::integrate::{Hint, Medium, Workspace, exp_rgb, physical_integrand, trace_beam};
 use sunshaft::scene::{Model, Rgb};
 
 fn medium() -> Medium {
@@ -48,7 +48,7 @@ fn beam(spread: f64) -> Beam {
 fn renderer(b: &Beam, ray: &Ray) -> (Rgb, usize) {
     let mut sum = Rgb::ZERO;
     let mut n = 0;
-    trace_beam(b, ray, &medium(), SideMethod::Exact, None, None, &mut Workspace::default(), |c| {
+    trace_beam(b, ray, &medium(), SideMethod::Exact, &Hint::default(), &mut Workspace::default(), |c| {
         sum += c.value;
         n += 1;
     });

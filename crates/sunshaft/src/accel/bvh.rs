@@ -45,14 +45,7 @@ impl Aabb {
     fn from_f64(lo: DVec3, hi: DVec3) -> Self {
         let pad = 1e-5 * (1.0 + lo.abs().max(hi.abs()).max_element());
         let (lo, hi) = (lo - pad, hi + pad);
-        let down = |v: f64| {
-            let f = v as f32;
-            if f as f64 > v { f.next_down() } else { f }
-        };
-        let up = |v: f64| {
-            let f = v as f32;
-            if (f as f64) < v { f.next_up() } else { f }
-        };
+        let (down, up) = (round_down, round_up);
         Aabb { lo: Vec3::new(down(lo.x), down(lo.y), down(lo.z)), hi: Vec3::new(up(hi.x), up(hi.y), up(hi.z)) }
     }
 
@@ -69,6 +62,9 @@ impl Aabb {
 struct Prim {
     bounds: Aabb,
     beam: u32,
+    /// The segment's range of s, rounded outward.
+    s0: f32,
+    s1: f32,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -125,7 +121,7 @@ impl Bvh {
                             hi = hi.max(v);
                         }
                     }
-                    Prim { bounds: Aabb::from_f64(lo, hi), beam: i as u32 }
+                    Prim { bounds: Aabb::from_f64(lo, hi), beam: i as u32, s0: round_down(s0), s1: round_up(s1) }
                 })
             })
             .collect();
@@ -148,9 +144,9 @@ impl Bvh {
         self.prims.len()
     }
 
-    /// Calls `hit` with the beam of every segment box the ray's range [r_min, r_max]
-    /// passes through (a beam may come more than once).
-    pub fn traverse(&self, ray: &Ray, mut hit: impl FnMut(u32)) {
+    /// Calls `hit` with the beam and the s-range of every segment box the ray's range
+    /// [r_min, r_max] passes through (a beam may come more than once).
+    pub fn traverse(&self, ray: &Ray, mut hit: impl FnMut(u32, f32, f32)) {
         if self.prims.is_empty() {
             return;
         }
@@ -171,7 +167,7 @@ impl Bvh {
                 let first = node.first as usize;
                 for p in &self.prims[first..first + node.count as usize] {
                     if slab(&p.bounds, o, inv, t0, t1) {
-                        hit(p.beam);
+                        hit(p.beam, p.s0, p.s1);
                     }
                 }
             } else if sp + 2 <= stack.len() {
@@ -198,6 +194,18 @@ fn segment_cuts(s_max: f64, first: f64) -> Vec<f64> {
     }
     cuts.push(s_max);
     cuts
+}
+
+/// The largest f32 ≤ v.
+fn round_down(v: f64) -> f32 {
+    let f = v as f32;
+    if f as f64 > v { f.next_down() } else { f }
+}
+
+/// The smallest f32 ≥ v.
+fn round_up(v: f64) -> f32 {
+    let f = v as f32;
+    if (f as f64) < v { f.next_up() } else { f }
 }
 
 /// Ray/box slab test on [t0, t1]. NaNs from 0·∞ (a ray in a box's face plane) compare

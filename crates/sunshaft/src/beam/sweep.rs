@@ -18,6 +18,7 @@
 
 use super::intersect::Ray;
 use super::{Beam, poly};
+use glam::DVec3;
 
 /// Below this |cos| between the ray and the caustic triangles' normal the sweep hands over
 /// to the events in r. Rounding in λ = u/G grows like 1/|cos|; at 10⁻³ it is still far below
@@ -48,20 +49,38 @@ pub struct Piece {
     pub fold1: bool,
 }
 
+/// A beam seen from a fixed origin C (a pinhole camera's): u_k(s) = w·Σ_m M[k][m] s^m with
+/// M_k(s) = (P_i + s t_i − C) × (P_j + s t_j − C), and H(s). Computed once per beam and
+/// camera, it leaves nine dot products per ray for [`Sweep`].
+#[derive(Debug, Clone, Copy)]
+pub struct Viewed {
+    m: [[DVec3; 3]; 3],
+    h: [f64; 4],
+}
+
+impl Viewed {
+    /// `beam` seen from `origin`.
+    pub fn new(beam: &Beam, origin: DVec3) -> Self {
+        let a = beam.p.map(|p| p - origin);
+        let t = &beam.t;
+        let edge = |i: usize, j: usize| [a[i].cross(a[j]), a[i].cross(t[j]) + t[i].cross(a[j]), t[i].cross(t[j])];
+        Viewed { m: [edge(1, 2), edge(2, 0), edge(0, 1)], h: beam.cubic(origin) }
+    }
+}
+
 impl Sweep {
-    /// The polynomials for `ray` and `beam`. `h` is the beam cubic at the ray's origin
-    /// ([`Beam::cubic`]), which the caller may have computed once for a pinhole camera.
+    /// The polynomials for `ray` and `beam`.
     #[inline]
-    pub fn new(beam: &Beam, ray: &Ray, h: [f64; 4]) -> Self {
-        let w = ray.dir;
-        let a = beam.p.map(|p| p - ray.origin);
-        let wa = a.map(|ai| w.cross(ai));
-        let wt = beam.t.map(|ti| w.cross(ti));
-        // u_k for the edge (i, j): (w×A_i)·A_j + s ((w×A_i)·t_j + (w×t_i)·A_j) + s² (w×t_i)·t_j.
-        let edge = |i: usize, j: usize| [wa[i].dot(a[j]), wa[i].dot(beam.t[j]) + wt[i].dot(a[j]), wt[i].dot(beam.t[j])];
-        let u = [edge(1, 2), edge(2, 0), edge(0, 1)];
+    pub fn new(beam: &Beam, ray: &Ray) -> Self {
+        Sweep::from_view(&Viewed::new(beam, ray.origin), ray.dir)
+    }
+
+    /// The polynomials for a ray in direction `w` from the origin `view` was made for.
+    #[inline]
+    pub fn from_view(view: &Viewed, w: DVec3) -> Self {
+        let u = view.m.map(|mk| mk.map(|v| w.dot(v)));
         let g = std::array::from_fn(|m| u[0][m] + u[1][m] + u[2][m]);
-        Sweep { u, g, h }
+        Sweep { u, g, h: view.h }
     }
 
     /// G(s).
@@ -98,18 +117,23 @@ impl Sweep {
     }
 }
 
-/// The pieces of `ray`'s range [r_min, r_max] inside `beam`, in increasing s, appended to
-/// `out`. Returns false, with nothing appended, if the sweep is ill-conditioned (see the
-/// module text): then the caller must use the events in r.
-pub fn pieces(beam: &Beam, ray: &Ray, sw: &Sweep, out: &mut Vec<Piece>) -> bool {
+/// The pieces of `ray`'s range [r_min, r_max] inside `beam` with s in `s_range` (clamped to
+/// [0, s_max]; the finder may know that the ray meets the beam only there), in increasing
+/// s, appended to `out`. Returns false, with nothing appended, if the sweep is
+/// ill-conditioned (see the module text): then the caller must use the events in r.
+pub fn pieces(beam: &Beam, ray: &Ray, sw: &Sweep, s_range: (f64, f64), out: &mut Vec<Piece>) -> bool {
+    let (s_lo, s_hi) = (s_range.0.max(0.0), s_range.1.min(beam.s_max));
+    if s_lo >= s_hi || s_lo.is_nan() || s_hi.is_nan() {
+        return true;
+    }
     let s_max = beam.s_max;
     // Where some u_k changes sign, with the ends: at most 8 cuts, sorted by insertion.
     let mut cuts = [0.0f64; 8];
-    cuts[0] = 0.0;
+    cuts[0] = s_lo;
     let mut n = 1;
     for c in &sw.u {
-        for &s in poly::quadratic_roots(c[0], c[1], c[2], 0.0, s_max).as_slice() {
-            if s > 0.0 && s < s_max {
+        for &s in poly::quadratic_roots(c[0], c[1], c[2], s_lo, s_hi).as_slice() {
+            if s > s_lo && s < s_hi {
                 let mut k = n;
                 while k > 0 && cuts[k - 1] > s {
                     cuts[k] = cuts[k - 1];
@@ -120,7 +144,7 @@ pub fn pieces(beam: &Beam, ray: &Ray, sw: &Sweep, out: &mut Vec<Piece>) -> bool 
             }
         }
     }
-    cuts[n] = s_max;
+    cuts[n] = s_hi;
     n += 1;
     let start = out.len();
     let tiny = 1e-13 * (1.0 + s_max);
@@ -233,9 +257,9 @@ mod tests {
                 let at = beam.point(l, beam.s_max * (k % 17) as f64 / 17.0);
                 let from = at + DVec3::new(-4.0 + 0.03 * k as f64, 0.5 * ((k % 5) as f64 - 2.0), 3.0);
                 let ray = ray_through(from, at);
-                let sw = Sweep::new(&beam, &ray, beam.cubic(ray.origin));
+                let sw = Sweep::new(&beam, &ray);
                 let mut out = Vec::new();
-                if !pieces(&beam, &ray, &sw, &mut out) {
+                if !pieces(&beam, &ray, &sw, (0.0, f64::INFINITY), &mut out) {
                     handed += 1;
                     continue;
                 }
@@ -269,13 +293,13 @@ mod tests {
         let side = (beam.p[1] - beam.p[0]).normalize();
         let at = beam.point([1.0 / 3.0; 3], 2.0);
         let ray = ray_through(at - 3.0 * side, at);
-        let sw = Sweep::new(&beam, &ray, beam.cubic(ray.origin));
-        assert!(!pieces(&beam, &ray, &sw, &mut Vec::new()));
+        let sw = Sweep::new(&beam, &ray);
+        assert!(!pieces(&beam, &ray, &sw, (0.0, f64::INFINITY), &mut Vec::new()));
         // Tilted out of that plane by more than the threshold, it is swept.
         let ray = ray_through(at - 3.0 * side + 0.01 * beam.t[0], at);
-        let sw = Sweep::new(&beam, &ray, beam.cubic(ray.origin));
+        let sw = Sweep::new(&beam, &ray);
         let mut out = Vec::new();
-        assert!(pieces(&beam, &ray, &sw, &mut out));
+        assert!(pieces(&beam, &ray, &sw, (0.0, f64::INFINITY), &mut out));
         assert_eq!(out.len(), 1);
     }
 }

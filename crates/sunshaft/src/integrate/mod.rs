@@ -9,7 +9,7 @@ pub mod thesis;
 
 use crate::beam::intersect::{Ray, Scratch, SideMethod, Span, spans};
 use crate::beam::optics::hg_phase;
-use crate::beam::sweep::{Piece, Sweep, pieces};
+use crate::beam::sweep::{Piece, Sweep, Viewed, pieces};
 use crate::beam::{Beam, Preimage};
 use crate::scene::{Model, Rgb};
 
@@ -54,29 +54,45 @@ pub struct Contribution {
     pub value: Rgb,
 }
 
+/// What a caller may know of a ray and a beam before tracing it.
+#[derive(Debug, Clone, Copy)]
+pub struct Hint<'a> {
+    /// The beam seen from the ray's origin (a pinhole camera's), if precomputed.
+    pub view: Option<&'a Viewed>,
+    /// Whether the ray's start lies in the beam, if known (see [`spans`]).
+    pub start_inside: Option<bool>,
+    /// The range of s in which the ray may meet the beam (the finder's segments).
+    pub s_range: (f64, f64),
+}
+
+impl Default for Hint<'_> {
+    fn default() -> Self {
+        Hint { view: None, start_inside: None, s_range: (0.0, f64::INFINITY) }
+    }
+}
+
 /// The light that `beam` scatters toward the camera along `ray`, stretch by stretch:
 /// `sink` receives each crossed stretch with its value.
 ///
 /// With exact side crossings the chord is swept in depth ([`crate::beam::sweep`]: one
 /// stretch per preimage branch, each monotone in r); where that is ill-conditioned, and for
-/// the thesis's secant method, by events in r ([`trace_beam_in_r`]). `camera_cubic` is the
-/// beam cubic at the ray's origin if the caller has it ([`Beam::cubic`]); `start_inside`
-/// is passed on to [`spans`].
-#[allow(clippy::too_many_arguments)]
+/// the thesis's secant method, by events in r ([`trace_beam_in_r`]).
 pub fn trace_beam(
     beam: &Beam,
     ray: &Ray,
     medium: &Medium,
     method: SideMethod,
-    camera_cubic: Option<[f64; 4]>,
-    start_inside: Option<bool>,
+    hint: &Hint,
     ws: &mut Workspace,
     mut sink: impl FnMut(Contribution),
 ) {
     if method == SideMethod::Exact {
-        let sw = Sweep::new(beam, ray, camera_cubic.unwrap_or_else(|| beam.cubic(ray.origin)));
+        let sw = match hint.view {
+            Some(view) => Sweep::from_view(view, ray.dir),
+            None => Sweep::new(beam, ray),
+        };
         ws.pieces.clear();
-        if pieces(beam, ray, &sw, &mut ws.pieces) {
+        if pieces(beam, ray, &sw, hint.s_range, &mut ws.pieces) {
             for p in &ws.pieces {
                 let value = match medium.model {
                     Model::Physical => sweep::physical_piece(beam, ray, medium, &sw, p),
@@ -87,7 +103,7 @@ pub fn trace_beam(
             return;
         }
     }
-    trace_beam_in_r(beam, ray, medium, method, start_inside, ws, sink);
+    trace_beam_in_r(beam, ray, medium, method, hint.start_inside, ws, sink);
 }
 
 /// A swept piece as a stretch of the ray (one preimage, ends in increasing r).

@@ -3,7 +3,7 @@
 
 use crate::accel::Query;
 use crate::beam::intersect::Ray;
-use crate::integrate::{Contribution, Workspace, trace_beam};
+use crate::integrate::{Contribution, Hint, Workspace, trace_beam};
 use crate::output::Image;
 use crate::scene::{Rgb, Scene};
 use crate::{Error, Result};
@@ -53,12 +53,18 @@ impl Tracer {
         let mut stats = RayStats::default();
         let cands = scene.accel.candidates(ray, &mut self.query);
         stats.beam_tests = cands.len() as u64;
-        for &b in cands {
-            let start_inside = scene.camera_inside.as_ref().map(|v| v[b as usize]);
-            let beam = &scene.beams[b as usize];
-            trace_beam(beam, ray, &scene.medium, scene.method, None, start_inside, &mut self.ws, |c| {
+        // The per-beam precomputation holds for rays from the camera.
+        let from_camera = ray.origin == scene.camera.position;
+        for c in cands {
+            let b = c.beam as usize;
+            let hint = Hint {
+                view: scene.views.get(b).filter(|_| from_camera),
+                start_inside: scene.camera_inside.as_ref().map(|v| v[b]).filter(|_| from_camera),
+                s_range: (c.s_lo, c.s_hi),
+            };
+            trace_beam(&scene.beams[b], ray, &scene.medium, scene.method, &hint, &mut self.ws, |contribution| {
                 stats.crossings += 1;
-                sink(b, c)
+                sink(c.beam, contribution)
             });
         }
         stats

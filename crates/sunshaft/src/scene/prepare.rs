@@ -5,6 +5,7 @@ use super::camera::Camera;
 use super::{Model, SceneDesc, SurfaceDesc};
 use crate::accel::Accel;
 use crate::beam::intersect::{Ray, SideMethod};
+use crate::beam::sweep::Viewed;
 use crate::beam::{Beam, BeamSettings, build_beams};
 use crate::integrate::Medium;
 use crate::surface::{Mesh, obj, ocean, waves};
@@ -34,6 +35,8 @@ pub struct Scene {
     /// Whether the camera lies in each beam, when every view ray starts at the camera
     /// (`near` = 0); `None` otherwise.
     pub camera_inside: Option<Vec<bool>>,
+    /// Each beam seen from the camera (for the sweep, [`crate::beam::sweep::Viewed`]).
+    pub views: Vec<Viewed>,
     /// Non-fatal remarks for the user (e.g. skipped zero-area triangles).
     pub warnings: Vec<String>,
     /// Triangles in the mesh.
@@ -132,8 +135,10 @@ impl Scene {
         let y_top = mesh.positions.iter().map(|p| p.y).fold(f64::NEG_INFINITY, f64::max);
         let camera_inside = (cam.near == 0.0)
             .then(|| built.beams.par_iter().map(|b| b.preimages(cam.position).iter().next().is_some()).collect());
+        let views = built.beams.par_iter().map(|b| Viewed::new(b, cam.position)).collect();
         Ok(Scene {
             camera_inside,
+            views,
             camera: Camera::new(cam),
             method: SideMethod::new(desc.render.intersection, desc.render.max_iterations),
             medium,
