@@ -108,15 +108,24 @@ pub fn roots_in(c: &[f64], lo: f64, hi: f64) -> Roots {
     out
 }
 
+/// False if c0 + c1 x + c2 x² surely has no root in [lo, hi] (finite): the ends share a
+/// sign and the extremum is not between them (the derivative keeps its sign), which needs no
+/// division and no square root.
+#[inline]
+pub fn quadratic_may_vanish(c0: f64, c1: f64, c2: f64, lo: f64, hi: f64) -> bool {
+    let (f_lo, f_hi) = (c0 + lo * (c1 + lo * c2), c0 + hi * (c1 + hi * c2));
+    let (d_lo, d_hi) = (c1 + 2.0 * c2 * lo, c1 + 2.0 * c2 * hi);
+    let extremum_inside = d_lo < 0.0 && d_hi > 0.0 || d_lo > 0.0 && d_hi < 0.0;
+    !(f_lo > 0.0 && f_hi > 0.0 || f_lo < 0.0 && f_hi < 0.0) || extremum_inside
+}
+
 /// Real roots of c0 + c1 x + c2 x² in [lo, hi], increasing (c2 may be 0).
 pub fn quadratic_roots(c0: f64, c1: f64, c2: f64, lo: f64, hi: f64) -> Roots {
     let mut out = Roots::default();
     // No root in [lo, hi] if the ends share a sign and the extremum is not between them
     // (the common case for a ray that misses a side: no square root needed).
     if lo.is_finite() && hi.is_finite() {
-        let (f_lo, f_hi) = (c0 + lo * (c1 + lo * c2), c0 + hi * (c1 + hi * c2));
-        let x_ext = if c2 != 0.0 { -c1 / (2.0 * c2) } else { f64::NAN };
-        if (f_lo > 0.0 && f_hi > 0.0 || f_lo < 0.0 && f_hi < 0.0) && !(x_ext > lo && x_ext < hi) {
+        if !quadratic_may_vanish(c0, c1, c2, lo, hi) {
             return out;
         }
     }

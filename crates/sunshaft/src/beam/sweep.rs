@@ -102,19 +102,6 @@ impl Sweep {
         let inv = 1.0 / g;
         (self.u.map(|c| ((c[2] * s + c[1]) * s + c[0]) * inv), g)
     }
-
-    /// The signs of the three u_k at s: +1 if all positive, −1 if all negative, else 0.
-    #[inline]
-    fn side(&self, s: f64) -> i8 {
-        let v = self.u.map(|c| (c[2] * s + c[1]) * s + c[0]);
-        if v[0] > 0.0 && v[1] > 0.0 && v[2] > 0.0 {
-            1
-        } else if v[0] < 0.0 && v[1] < 0.0 && v[2] < 0.0 {
-            -1
-        } else {
-            0
-        }
-    }
 }
 
 /// The pieces of `ray`'s range [r_min, r_max] inside `beam` with s in `s_range` (clamped to
@@ -127,32 +114,57 @@ pub fn pieces(beam: &Beam, ray: &Ray, sw: &Sweep, s_range: (f64, f64), out: &mut
         return true;
     }
     let s_max = beam.s_max;
-    // Where some u_k changes sign, with the ends: at most 8 cuts, sorted by insertion.
-    let mut cuts = [0.0f64; 8];
-    cuts[0] = s_lo;
-    let mut n = 1;
-    for c in &sw.u {
-        for &s in poly::quadratic_roots(c[0], c[1], c[2], s_lo, s_hi).as_slice() {
-            if s > s_lo && s < s_hi {
-                let mut k = n;
-                while k > 0 && cuts[k - 1] > s {
-                    cuts[k] = cuts[k - 1];
-                    k -= 1;
+    // Each u_k's roots inside (s_lo, s_hi), tagged with k and sorted (at most 6), and its
+    // sign at s_lo. A root flips the sign (a double root, reported twice, flips it back).
+    // The sign is read where the polynomial is far from its roots, at the middle of the
+    // longest stretch between them, and carried to s_lo by the parity of the roots passed:
+    // an evaluation next to a root could get it wrong and spoil every stretch after.
+    let mut sign = [false; 3];
+    let mut cuts = [(0.0f64, 0usize); 6];
+    let mut n = 0;
+    for (k, c) in sw.u.iter().enumerate() {
+        let mut roots = [f64::NAN; 2];
+        if poly::quadratic_may_vanish(c[0], c[1], c[2], s_lo, s_hi) {
+            roots = quadratic_pair(c).map(|s| if s > s_lo && s < s_hi { s } else { f64::NAN });
+            if roots[0].is_nan() || roots[1] < roots[0] {
+                roots.swap(0, 1);
+            }
+        }
+        let mut ends = [s_lo, s_hi, s_hi, s_hi];
+        let mut m = 1;
+        for &r in &roots {
+            if !r.is_nan() {
+                ends[m] = r;
+                m += 1;
+                let mut j = n;
+                while j > 0 && cuts[j - 1].0 > r {
+                    cuts[j] = cuts[j - 1];
+                    j -= 1;
                 }
-                cuts[k] = s;
+                cuts[j] = (r, k);
                 n += 1;
             }
         }
+        let (mut best, mut len) = (0, -1.0);
+        for j in 0..m {
+            if ends[j + 1] - ends[j] > len {
+                (best, len) = (j, ends[j + 1] - ends[j]);
+            }
+        }
+        let x = 0.5 * (ends[best] + ends[best + 1]);
+        sign[k] = ((c[0] + x * (c[1] + x * c[2]) > 0.0) as usize + best) % 2 == 1;
     }
-    cuts[n] = s_hi;
-    n += 1;
     let start = out.len();
     let tiny = 1e-13 * (1.0 + s_max);
-    let ill = |s: f64| sw.g_at(s).abs() < MIN_COS * beam.cross_at(s).length() * ray.dir.length();
-    let mut k = 0;
-    while k + 1 < n {
-        let (a, b) = (cuts[k], cuts[k + 1]);
-        k += 1;
+    // |G| < MIN_COS |e1×e2| |w|, without square roots.
+    let ill = |s: f64| {
+        let g = sw.g_at(s);
+        g * g < MIN_COS * MIN_COS * beam.cross_at(s).length_squared() * ray.dir.length_squared()
+    };
+    let mut a = s_lo;
+    let mut inside_from = None;
+    for j in 0..=n {
+        let b = if j < n { cuts[j].0 } else { s_hi };
         // Roots of the u_k that (nearly) coincide: where the ray's line lies in a
         // triangle's plane all three vanish together, and a whole chord would map to this
         // sliver of s if G is small there.
@@ -160,27 +172,64 @@ pub fn pieces(beam: &Beam, ray: &Ray, sw: &Sweep, s_range: (f64, f64), out: &mut
             out.truncate(start);
             return false;
         }
-        if b - a <= tiny {
-            continue;
+        let inside = sign[0] == sign[1] && sign[1] == sign[2];
+        if inside && b - a > tiny {
+            inside_from.get_or_insert(a);
+        } else if !inside && let Some(from) = inside_from.take() {
+            if !add_interval(beam, ray, sw, from, a, &ill, out) {
+                out.truncate(start);
+                return false;
+            }
         }
-        let side = sw.side(0.5 * (a + b));
-        if side == 0 {
-            continue;
+        if j < n {
+            let k = cuts[j].1;
+            sign[k] = !sign[k];
         }
-        // Join the following stretches of the same side (a u_k touching zero, or cuts
-        // closer than rounding).
-        let mut b = b;
-        while k + 1 < n && (cuts[k + 1] - cuts[k] <= tiny || sw.side(0.5 * (cuts[k] + cuts[k + 1])) == side) {
-            b = cuts[k + 1];
-            k += 1;
-        }
-        // Conditioning: the ray must not lie (nearly) in a caustic triangle's plane.
-        if [a, 0.5 * (a + b), b].into_iter().any(ill) {
-            out.truncate(start);
-            return false;
-        }
-        interval(beam, ray, sw, a, b, out);
+        a = b;
     }
+    if let Some(from) = inside_from
+        && !add_interval(beam, ray, sw, from, s_hi, &ill, out)
+    {
+        out.truncate(start);
+        return false;
+    }
+    true
+}
+
+/// The two roots of c0 + c1 s + c2 s² (NaN where there is none; both for a double root),
+/// in the form without cancellation.
+#[inline]
+fn quadratic_pair(c: &[f64; 3]) -> [f64; 2] {
+    let [c0, c1, c2] = *c;
+    if c2 == 0.0 {
+        return [-c0 / c1, f64::NAN];
+    }
+    let disc = c1 * c1 - 4.0 * c2 * c0;
+    if disc < 0.0 {
+        return [f64::NAN; 2];
+    }
+    let q = -0.5 * (c1 + disc.sqrt().copysign(c1));
+    if q == 0.0 {
+        return [0.0, 0.0];
+    }
+    [q / c2, c0 / q]
+}
+
+/// An s-interval on which the ray's line is inside the triangles, if well conditioned
+/// (false: the ray lies nearly in a triangle's plane there).
+fn add_interval(
+    beam: &Beam,
+    ray: &Ray,
+    sw: &Sweep,
+    a: f64,
+    b: f64,
+    ill: &impl Fn(f64) -> bool,
+    out: &mut Vec<Piece>,
+) -> bool {
+    if [a, 0.5 * (a + b), b].into_iter().any(ill) {
+        return false;
+    }
+    interval(beam, ray, sw, a, b, out);
     true
 }
 
