@@ -21,12 +21,15 @@ use crate::beam::intersect::Ray;
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
 
-/// Sideways spread of a beam within one segment, in units of its longest top edge.
-pub const SPREAD_EDGES: f64 = 1.0;
+/// Sideways spread of a beam within one segment, in units of its longest top edge. Short
+/// segments mean fewer false candidates and more boxes: 0.25 and growth 1.15 cost 12% less
+/// render time than 1 and 1.25 on the production frame, for 0.5 s more build time and
+/// 90 MB (BENCHMARKS.md).
+pub const SPREAD_EDGES: f64 = 0.25;
 /// Most segments per beam.
 pub const MAX_SEGMENTS: usize = 64;
 /// Each segment is this much longer than the one above it.
-pub const SEGMENT_GROWTH: f64 = 1.25;
+pub const SEGMENT_GROWTH: f64 = 1.15;
 /// Primitives per leaf.
 const LEAF_SIZE: usize = 4;
 
@@ -180,7 +183,7 @@ impl Bvh {
 }
 
 /// Where a beam's segments start and end along s: the first segment is `first` long (the
-/// beam spreads sideways by one top edge over it), each next one [`SEGMENT_GROWTH`] times
+/// beam spreads sideways by [`SPREAD_EDGES`] top edges over it), each next one [`SEGMENT_GROWTH`] times
 /// longer, at most [`MAX_SEGMENTS`], the last ending at s_max. Short segments near the
 /// surface, where every view ray that looks up meets the beams, and few down the long
 /// attenuation-limited tail (4 km for the thesis's blue b = 0.0025).
