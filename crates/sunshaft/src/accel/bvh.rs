@@ -18,7 +18,7 @@
 
 use crate::beam::Beam;
 use crate::beam::intersect::Ray;
-use glam::{DVec3, Vec3};
+use glam::{DVec3, Vec3A as Vec3};
 use rayon::prelude::*;
 
 /// Sideways spread of a beam within one segment, in units of its longest top edge. Short
@@ -154,8 +154,8 @@ impl Bvh {
             return;
         }
         // The sheared ray: X'(r) = S C + r S w, the same r.
-        let o = shear_point(ray.origin, self.shear).as_vec3();
-        let inv = Vec3::ONE / shear_point(ray.dir, self.shear).as_vec3();
+        let o = shear_point(ray.origin, self.shear).as_vec3a();
+        let inv = Vec3::ONE / shear_point(ray.dir, self.shear).as_vec3a();
         // f32 rounding of the ray: pad the range a little (boxes are already conservative).
         let (t0, t1) = ((ray.r_min as f32) * 0.999 - 1e-3, (ray.r_max as f32) * 1.001 + 1e-3);
         let mut stack = [0u32; 64];
@@ -211,17 +211,16 @@ fn round_up(v: f64) -> f32 {
     if (f as f64) < v { f.next_up() } else { f }
 }
 
-/// Ray/box slab test on [t0, t1]. NaNs from 0·∞ (a ray in a box's face plane) compare
-/// false and are treated as a hit, which keeps the test conservative.
+/// Ray/box slab test on [t0, t1], in SIMD lanes (glam's Vec3A). A NaN from 0·∞ (a ray
+/// exactly in a face plane, parallel to it) may count as a miss: such a ray is outside the
+/// unpadded box, which holds the geometry, so the test stays conservative.
 #[inline]
 fn slab(b: &Aabb, o: Vec3, inv: Vec3, t0: f32, t1: f32) -> bool {
     let a = (b.lo - o) * inv;
     let c = (b.hi - o) * inv;
-    let near = a.min(c);
-    let far = a.max(c);
-    let tn = near.max_element().max(t0);
-    let tf = far.min_element().min(t1);
-    tn <= tf || tn.is_nan() || tf.is_nan()
+    let near = a.min(c).max(Vec3::splat(t0));
+    let far = a.max(c).min(Vec3::splat(t1));
+    near.max_element() <= far.min_element()
 }
 
 /// Builds the subtree over `prims` (reordered in place); `offset` is the index of
