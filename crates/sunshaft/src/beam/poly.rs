@@ -124,10 +124,8 @@ pub fn quadratic_roots(c0: f64, c1: f64, c2: f64, lo: f64, hi: f64) -> Roots {
     let mut out = Roots::default();
     // No root in [lo, hi] if the ends share a sign and the extremum is not between them
     // (the common case for a ray that misses a side: no square root needed).
-    if lo.is_finite() && hi.is_finite() {
-        if !quadratic_may_vanish(c0, c1, c2, lo, hi) {
-            return out;
-        }
+    if lo.is_finite() && hi.is_finite() && !quadratic_may_vanish(c0, c1, c2, lo, hi) {
+        return out;
     }
     if c2 == 0.0 {
         if c1 != 0.0 {

@@ -163,8 +163,8 @@ pub fn pieces(beam: &Beam, ray: &Ray, sw: &Sweep, s_range: (f64, f64), out: &mut
     };
     let mut a = s_lo;
     let mut inside_from = None;
-    for j in 0..=n {
-        let b = if j < n { cuts[j].0 } else { s_hi };
+    // The stretches between the cuts, the last one ending at s_hi (no edge function).
+    for &(b, k) in cuts[..n].iter().chain(std::iter::once(&(s_hi, usize::MAX))) {
         // Roots of the u_k that (nearly) coincide: where the ray's line lies in a
         // triangle's plane all three vanish together, and a whole chord would map to this
         // sliver of s if G is small there.
@@ -175,15 +175,15 @@ pub fn pieces(beam: &Beam, ray: &Ray, sw: &Sweep, s_range: (f64, f64), out: &mut
         let inside = sign[0] == sign[1] && sign[1] == sign[2];
         if inside && b - a > tiny {
             inside_from.get_or_insert(a);
-        } else if !inside && let Some(from) = inside_from.take() {
-            if !add_interval(beam, ray, sw, from, a, &ill, out) {
-                out.truncate(start);
-                return false;
-            }
+        } else if !inside
+            && let Some(from) = inside_from.take()
+            && !add_interval(beam, ray, sw, from, a, &ill, out)
+        {
+            out.truncate(start);
+            return false;
         }
-        if j < n {
-            let k = cuts[j].1;
-            sign[k] = !sign[k];
+        if let Some(sk) = sign.get_mut(k) {
+            *sk = !*sk;
         }
         a = b;
     }
