@@ -78,7 +78,8 @@ impl Sweep {
     /// The polynomials for a ray in direction `w` from the origin `view` was made for.
     #[inline]
     pub fn from_view(view: &Viewed, w: DVec3) -> Self {
-        let u = view.m.map(|mk| mk.map(|v| w.dot(v)));
+        // By index: `map` on the arrays would copy all 27 vectors first.
+        let u: [[f64; 3]; 3] = std::array::from_fn(|k| std::array::from_fn(|m| w.dot(view.m[k][m])));
         let g = std::array::from_fn(|m| u[0][m] + u[1][m] + u[2][m]);
         Sweep { u, g, h: view.h }
     }
