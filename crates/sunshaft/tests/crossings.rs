@@ -1,5 +1,5 @@
-//! One beam, every crossing case: the renderer's value (events, stretches, adaptive
-//! quadrature) against two brute-force integrals along the same ray:
+//! One beam, every crossing case: the renderer's value (the sweep in depth, and the events
+//! along r of the secant path) against two brute-force integrals along the same ray:
 //! (a) fine midpoint steps in r, summing over every root of the beam cubic at each step;
 //! (b) fine midpoint steps in s along the ray's preimage curve, where for each s the ray
 //!     meets the caustic triangle's plane at one point (a 3×3 solve, no cubic at all), and
@@ -12,7 +12,7 @@ use glam::{DMat3, DVec3};
 use sunshaft::beam::intersect::{Ray, SideMethod};
 use sunshaft::beam::optics::hg_phase;
 use sunshaft::beam::{Beam, BeamSettings, build::make_beam};
-use sunshaft::integrate::{Hint, Medium, Workspace, exp_rgb, physical_integrand, trace_beam};
+use sunshaft::integrate::{Hint, Medium, Workspace, exp_rgb, physical_integrand, trace_beam, trace_beam_in_r};
 use sunshaft::scene::{Model, Rgb};
 
 fn medium() -> Medium {
@@ -45,14 +45,18 @@ fn beam(spread: f64) -> Beam {
     make_beam(p, t, Rgb::new(0.4, 0.45, 0.5), &settings)
 }
 
-fn renderer(b: &Beam, ray: &Ray) -> (Rgb, usize) {
+/// The renderer's value: the sweep in depth (the default), and the events along r (the
+/// secant method's path and the sweep's fallback, here with exact side crossings).
+fn renderer(b: &Beam, ray: &Ray) -> (Rgb, usize, Rgb) {
     let mut sum = Rgb::ZERO;
     let mut n = 0;
     trace_beam(b, ray, &medium(), SideMethod::Exact, &Hint::default(), &mut Workspace::default(), |c| {
         sum += c.value;
         n += 1;
     });
-    (sum, n)
+    let mut in_r = Rgb::ZERO;
+    trace_beam_in_r(b, ray, &medium(), SideMethod::Exact, None, &mut Workspace::default(), |c| in_r += c.value);
+    (sum, n, in_r)
 }
 
 fn brute_r(b: &Beam, ray: &Ray) -> Rgb {
@@ -146,16 +150,21 @@ fn ray(origin: DVec3, toward: DVec3, r_max: f64) -> Ray {
 /// `tol` bounds the difference to the s-integral; the r-steps converge only as √h where a
 /// stretch ends on a fold (the 1/√ peak), so they get `tol_r`.
 fn check(name: &str, b: &Beam, ray: Ray, tol: f64, tol_r: f64) -> usize {
-    let (got, n) = renderer(b, &ray);
+    let (got, n, in_r) = renderer(b, &ray);
     let by_s = brute_s(b, &ray);
     let by_r = brute_r(b, &ray);
     let scale = by_s.max_element().max(1e-12);
     let e_s = ((got - by_s).abs() / scale).max_element();
     let e_r = ((got - by_r).abs() / scale).max_element();
-    eprintln!("{name}: {n} stretches, renderer {got:.6}, by s {by_s:.6}  ({e_s:.1e}), by r {by_r:.6} ({e_r:.1e})");
+    let e_in_r = ((in_r - by_s).abs() / scale).max_element();
+    eprintln!(
+        "{name}: {n} stretches, renderer {got:.6}, by s {by_s:.6}  ({e_s:.1e}), by r {by_r:.6} ({e_r:.1e}); \
+         events in r {in_r:.6} ({e_in_r:.1e})"
+    );
     assert!(got.is_finite() && got.min_element() >= 0.0, "{name}: {got}");
     assert!(e_s < tol, "{name}: renderer {got} vs s-integral {by_s} ({e_s:.2e})");
     assert!(e_r < tol_r, "{name}: renderer {got} vs r-steps {by_r} ({e_r:.2e})");
+    assert!(e_in_r < tol, "{name}: events in r {in_r} vs s-integral {by_s} ({e_in_r:.2e})");
     n
 }
 

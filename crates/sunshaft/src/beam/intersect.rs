@@ -1,4 +1,6 @@
-//! Ray/beam crossings (SPEC.md, Intersections; the thesis's §4).
+//! Ray/beam crossings as events along the ray (SPEC.md, Intersections; the thesis's §4): the
+//! path of `intersection = "secant"`, and of `"exact"` where the sweep in depth
+//! ([`super::sweep`]) is ill-conditioned; the tests hold the two against each other.
 //!
 //! The thesis's four cases (two sides; side and top; camera inside then side; camera inside
 //! then top) are special cases of one procedure: collect every place along the ray where the

@@ -95,7 +95,9 @@ pub struct WavesDesc {
 /// Ray/beam side intersection method (SPEC.md, Intersections).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Intersection {
-    /// Roots of the quadratic of eq. 4.4.
+    /// Exact roots of quadratics: each beam swept in depth (`beam::sweep`), the side
+    /// crossings as the roots of the edge functions u_k(s); eq. 4.4's f(t) where the sweep is
+    /// ill-conditioned.
     Exact,
     /// The thesis's secant iteration on eq. 4.4, with `max_iterations`.
     Secant,

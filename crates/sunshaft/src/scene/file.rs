@@ -468,8 +468,9 @@ fn int_pair(s: &Section, k: &str, default: [usize; 2]) -> Result<[usize; 2]> {
 
 /// `[render]`: how to render.
 fn render(s: &Section) -> Result<RenderDesc> {
-    // `intersection`: how view rays cross beam sides: "exact" (roots of a quadratic) or
-    // "secant" (the thesis's secant iteration). Default "exact".
+    // `intersection`: how view rays cross beam sides: "exact" (roots of quadratics, each beam
+    // swept in depth, `beam::sweep`) or "secant" (the thesis's secant iteration on eq. 4.4,
+    // events along the ray, `beam::intersect`). Default "exact".
     let intersection = s.choice(
         "intersection",
         &[("exact", Intersection::Exact), ("secant", Intersection::Secant)],
