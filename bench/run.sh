@@ -27,9 +27,9 @@ small=(--no-png --set camera.width=160 --set camera.height=90 --set surface.wave
 time_it "8k triangles, 160x90, accel = bvh" $bin render -q "${small[@]}" --set render.accel=bvh -o "$out/bvh.exr"
 time_it "8k triangles, 160x90, accel = none" $bin render -q "${small[@]}" --set render.accel=none -o "$out/none.exr"
 cmp -s "$out/bvh.exr" "$out/none.exr" && echo "bvh and none images: byte-identical" || echo "bvh and none images DIFFER"
-for n in 256 512; do
-  time_it "ocean N=$n, one frame + OBJ" $bin ocean -q --frames 1 --set surface.ocean.resolution=$n \
-    "--set=surface.ocean.tiles=[1,1]" -o "$out/ocean$n.#.obj"
+for res in 256 512; do
+  time_it "ocean N=$res, one frame + OBJ" $bin ocean -q --frames 1 --set surface.ocean.resolution=$res \
+    "--set=surface.ocean.tiles=[1,1]" -o "$out/ocean$res.#.obj"
 done
 if [[ " $* " == *" --full "* ]]; then
   time_it "131k triangles, 1920x1080 (bench/frame-131k.toml)" $bin render -q bench/frame-131k.toml -o "$out/frame.exr"

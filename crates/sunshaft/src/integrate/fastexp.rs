@@ -1,53 +1,33 @@
-//! e^x for the attenuation factors, several times cheaper than the C library's `exp` (which
-//! the profile showed at a fifth of the render time) and within 10⁻¹³ of it.
+//! e^x for the attenuation factors of the integrands: the three colour channels at once in
+//! f32 SIMD lanes, several times cheaper than three calls of the C library's `exp` (which
+//! the profile showed at a fifth of the render time).
 //!
-//! Written by hand (Cody–Waite reduction by ln2/8, a table of 2^(j/8) and a short Taylor
-//! polynomial, as libms do): the crates that offer a fast exp are f32 or SIMD-lane
-//! approximations.
+//! Written by hand (Cody–Waite reduction by ln 2 and a Taylor polynomial, as libms do): the
+//! crates that offer a fast exp work on their own SIMD types, not on glam's.
 
 use crate::scene::Rgb;
 
-/// ln 2 / 8 in two parts: the high part has its low 32 bits zero, so n·LN2_8_HI is exact
-/// for |n| < 2²⁰.
-const LN2_8_HI: f64 = f64::from_bits(0x3fb6_2e42_fee0_0000 & 0xffff_ffff_0000_0000);
-const LN2_8_LO: f64 = std::f64::consts::LN_2 / 8.0 - LN2_8_HI;
-/// 2^(j/8), j = 0..8.
-const TABLE: [f64; 8] = [
-    1.0,
-    1.0905077326652577,
-    1.189207115002721,
-    1.2968395546510096,
-    std::f64::consts::SQRT_2,
-    1.5422108254079407,
-    1.681792830507429,
-    1.8340080864093424,
-];
-/// Adding and subtracting 1.5·2⁵² rounds an f64 of magnitude < 2⁵¹ to an integer (without
-/// the library call `f64::round` compiles to on baseline x86-64).
-const ROUND: f64 = 6_755_399_441_055_744.0;
-
-/// e^x for x ≤ 0 (x > 0 is allowed and correct up to x = 700). Below −708 it defers to
-/// `f64::exp` (subnormal results, then 0); NaN stays NaN.
-#[inline]
-pub fn exp(x: f64) -> f64 {
-    if !(x > -708.0 && x < 700.0) {
-        return x.exp();
-    }
-    // x = (8k + j) ln2/8 + r, |r| ≤ ln2/16; e^x = 2^k 2^(j/8) e^r.
-    let n = (x * (8.0 * std::f64::consts::LOG2_E) + ROUND) - ROUND;
-    let r = (x - n * LN2_8_HI) - n * LN2_8_LO;
-    // Taylor to r⁶: the remainder |r|⁷/7! < 6·10⁻¹⁴ relative.
-    let p = 1.0 + r * (1.0 + r * (0.5 + r * (1.0 / 6.0 + r * (1.0 / 24.0 + r * (1.0 / 120.0 + r * (1.0 / 720.0))))));
-    let n = n as i64;
-    let (k, j) = (n >> 3, (n & 7) as usize);
-    // 2^k by its exponent bits (−89 ≤ k ≤ 88 here, a normal number).
-    p * TABLE[j] * f64::from_bits(((k + 1023) as u64) << 52)
-}
-
-/// Per-channel [`exp`] of an RGB triple.
+/// Per-channel e^v of an RGB triple of exponents v ≤ 0, in f32 SIMD lanes (glam's Vec4):
+/// relative error below 3·10⁻⁷ + |v|·6·10⁻⁸ (the rounding of v to f32; 5·10⁻⁶ at the
+/// steepest cut-off attenuation), far inside the integrals' 10⁻³. Exponents below −87
+/// give e^−87 ≈ 1.6·10⁻³⁸ (an attenuation that counts for nothing).
 #[inline]
 pub fn exp_rgb(v: Rgb) -> Rgb {
-    Rgb::new(exp(v.x), exp(v.y), exp(v.z))
+    use glam::Vec4;
+    let x = Vec4::new(v.x as f32, v.y as f32, v.z as f32, 0.0).clamp(Vec4::splat(-87.0), Vec4::splat(88.0));
+    // x = n ln2 + r, |r| ≤ ln2/2 (n rounded by the 1.5·2²³ trick).
+    const ROUND32: f32 = 12_582_912.0;
+    let n = (x * std::f32::consts::LOG2_E + Vec4::splat(ROUND32)) - Vec4::splat(ROUND32);
+    let r = (x - n * 0.693_145_75) - n * 1.428_606_8e-6;
+    // Taylor to r⁷: |r|⁸/8! < 6·10⁻¹⁰.
+    let mut p = Vec4::splat(1.0 / 5040.0);
+    for c in [1.0 / 720.0, 1.0 / 120.0, 1.0 / 24.0, 1.0 / 6.0, 0.5, 1.0, 1.0] {
+        p = p * r + Vec4::splat(c);
+    }
+    // 2^n by the exponent bits (−126 ≤ n ≤ 127 after the clamp).
+    let scale = |n: f32| f32::from_bits(((n as i32 + 127) as u32) << 23);
+    let e = p * Vec4::new(scale(n.x), scale(n.y), scale(n.z), 1.0);
+    Rgb::new(e.x as f64, e.y as f64, e.z as f64)
 }
 
 #[cfg(test)]
@@ -57,17 +37,16 @@ mod tests {
     #[test]
     fn agrees_with_the_library_exp() {
         let mut worst: f64 = 0.0;
-        for i in 0..=200_000 {
-            let x = -720.0 + 730.0 * i as f64 / 200_000.0;
-            let (a, b) = (exp(x), x.exp());
-            worst = worst.max((a - b).abs() / b);
+        for i in 0..=100_000 {
+            let x = -87.0 + 87.0 * i as f64 / 100_000.0;
+            let e = exp_rgb(Rgb::new(x, 0.5 * x, 0.01 * x));
+            for (got, x) in [(e.x, x), (e.y, 0.5 * x), (e.z, 0.01 * x)] {
+                // Rounding x to f32 moves e^x by up to |x|·2⁻²⁴ relative.
+                worst = worst.max((got - x.exp()).abs() / x.exp() / (3e-7 + x.abs() * 6e-8));
+            }
         }
-        assert!(worst < 1e-13, "worst relative error {worst:e}");
-        for x in [0.0, -1e-300, -0.5 * std::f64::consts::LN_2, 1e-17, -707.9, -708.5, -745.0] {
-            assert!((exp(x) - x.exp()).abs() <= 1e-13 * x.exp(), "{x}");
-        }
-        assert_eq!(exp(-800.0), 0.0);
-        assert_eq!(exp(f64::NEG_INFINITY), 0.0);
-        assert!(exp(f64::NAN).is_nan());
+        assert!(worst < 1.0, "f32 lanes: error {worst} times the bound");
+        assert_eq!(exp_rgb(Rgb::ZERO), Rgb::ONE);
+        assert!(exp_rgb(Rgb::splat(f64::NEG_INFINITY)).max_element() < 1e-37);
     }
 }
