@@ -32,16 +32,28 @@ pub fn g2(k: f64) -> f64 {
     if k.abs() < 0.5 { series(k, 2.0) } else { (-(-k).exp_m1() - k * (-k).exp()) / (k * k) }
 }
 
-/// Σ_{n<16} (−k)^n / (n! (n + shift)): |k| < 0.5 makes the tail < 1e-17.
+/// Σ_{n<16} (−k)^n / (n! (n + shift)) by Horner's rule on precomputed coefficients (no
+/// division per term): |k| < 0.5 makes the tail < 1e-17.
 fn series(k: f64, shift: f64) -> f64 {
-    let mut term = 1.0; // (−k)^n / n!
-    let mut sum = 0.0;
-    for n in 0..16 {
-        sum += term / (n as f64 + shift);
-        term *= -k / (n as f64 + 1.0);
-    }
-    sum
+    let c = if shift == 1.0 { &SERIES_G1 } else { &SERIES_G2 };
+    c.iter().rev().fold(0.0, |acc, &cn| acc * -k + cn)
 }
+
+/// 1/(n! (n + shift)) for n < 16.
+const fn series_coefficients(shift: f64) -> [f64; 16] {
+    let mut c = [0.0; 16];
+    let mut factorial = 1.0;
+    let mut n = 0;
+    while n < 16 {
+        c[n] = 1.0 / (factorial * (n as f64 + shift));
+        n += 1;
+        factorial *= n as f64;
+    }
+    c
+}
+
+const SERIES_G1: [f64; 16] = series_coefficients(1.0);
+const SERIES_G2: [f64; 16] = series_coefficients(2.0);
 
 /// The thesis model on one stretch. Each preimage branch runs continuously from r1 = a to
 /// r2 = b (the count is constant on a stretch and branches never cross), so the branches at
