@@ -167,6 +167,11 @@ pub(crate) mod tests {
         }
     }
 
+    /// The ray from `from` through `to`, r in [0, 100].
+    pub(crate) fn ray_through(from: DVec3, to: DVec3) -> crate::beam::intersect::Ray {
+        crate::beam::intersect::Ray { origin: from, dir: (to - from).normalize(), r_min: 0.0, r_max: 100.0 }
+    }
+
     /// A 1 m beam whose vertex directions converge by `spread` (radians per metre, roughly):
     /// it folds from a depth of about 1/spread.
     pub(crate) fn tilted_beam(spread: f64) -> Beam {

@@ -371,11 +371,7 @@ fn fold_crossings(beam: &Beam, ray: &Ray, ev: &mut Vec<Event>) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::beam::build::tests::tilted_beam;
-
-    fn ray_through(from: DVec3, to: DVec3) -> Ray {
-        Ray { origin: from, dir: (to - from).normalize(), r_min: 0.0, r_max: 100.0 }
-    }
+    use crate::beam::build::tests::{ray_through, tilted_beam};
 
     #[test]
     fn chord_through_two_sides() {

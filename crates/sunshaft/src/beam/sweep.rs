@@ -290,12 +290,8 @@ fn clip(ray: &Ray, sw: &Sweep, s0: f64, s1: f64, fold0: bool, fold1: bool, out: 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::beam::build::tests::tilted_beam;
+    use crate::beam::build::tests::{ray_through, tilted_beam};
     use glam::DVec3;
-
-    fn ray_through(from: DVec3, to: DVec3) -> Ray {
-        Ray { origin: from, dir: (to - from).normalize(), r_min: 0.0, r_max: 100.0 }
-    }
 
     #[test]
     fn pieces_are_in_the_beam_and_their_ends_on_its_boundary() {
