@@ -18,7 +18,7 @@
 
 use crate::beam::Beam;
 use crate::beam::intersect::Ray;
-use glam::{DVec3, Vec3A as Vec3};
+use glam::{DVec3, Vec3A as Vec3, Vec4};
 use rayon::prelude::*;
 
 /// Sideways spread of a beam within one segment, in units of its longest top edge. Short
@@ -56,6 +56,12 @@ impl Aabb {
         Aabb { lo: self.lo.min(o.lo), hi: self.hi.max(o.hi) }
     }
 
+    /// Half the surface area (for choosing which node to open).
+    fn area(&self) -> f32 {
+        let d = (self.hi - self.lo).max(Vec3::ZERO);
+        d.x * d.y + d.y * d.z + d.z * d.x
+    }
+
     fn centroid(&self) -> Vec3 {
         0.5 * (self.lo + self.hi)
     }
@@ -79,10 +85,25 @@ struct Node {
     count: u32,
 }
 
-/// The hierarchy. Nodes are stored depth-first with both children of a node adjacent.
+/// A node of the 4-wide hierarchy that rays traverse: the boxes of up to four children in
+/// SIMD lanes (structure of arrays), tested against a ray at once.
+#[derive(Debug, Clone, Copy)]
+struct Node4 {
+    lo: [Vec4; 3],
+    hi: [Vec4; 3],
+    /// Per lane: an interior child's node index, or a leaf's first primitive.
+    child: [u32; 4],
+    /// Per lane: 0 for an interior child, the primitive count of a leaf; `EMPTY_LANE` unused.
+    count: [u32; 4],
+}
+
+const EMPTY_LANE: u32 = u32::MAX;
+
+/// The hierarchy: built binary (depth-first, both children of a node adjacent), then
+/// collapsed to 4-wide nodes for traversal.
 #[derive(Debug)]
 pub struct Bvh {
-    nodes: Vec<Node>,
+    nodes: Vec<Node4>,
     prims: Vec<Prim>,
     beams: usize,
     /// The shear (k_x, k_z) of the hierarchy's frame.
@@ -128,12 +149,8 @@ impl Bvh {
                 })
             })
             .collect();
-        // build_rec returns the nodes with the root first; no beams, one empty root.
-        let nodes = if prims.is_empty() {
-            vec![Node { bounds: Aabb::EMPTY, first: 0, count: 0 }]
-        } else {
-            build_rec(&mut prims, 0)
-        };
+        // build_rec returns the nodes with the root first.
+        let nodes = if prims.is_empty() { Vec::new() } else { collapse(&build_rec(&mut prims, 0)) };
         Bvh { nodes, prims, beams: beams.len(), shear }
     }
 
@@ -158,28 +175,90 @@ impl Bvh {
         let inv = Vec3::ONE / shear_point(ray.dir, self.shear).as_vec3a();
         // f32 rounding of the ray: pad the range a little (boxes are already conservative).
         let (t0, t1) = ((ray.r_min as f32) * 0.999 - 1e-3, (ray.r_max as f32) * 1.001 + 1e-3);
-        let mut stack = [0u32; 64];
+        let (ox, oy, oz) = (Vec4::splat(o.x), Vec4::splat(o.y), Vec4::splat(o.z));
+        let (ix, iy, iz) = (Vec4::splat(inv.x), Vec4::splat(inv.y), Vec4::splat(inv.z));
+        let (t0, t1) = (Vec4::splat(t0), Vec4::splat(t1));
+        // Three entries per level at most stay on the stack: 3 × the depth, which a median
+        // split keeps near log4 of the primitive count (≈ 11 for 4 million).
+        let mut stack = [0u32; 256];
         let mut sp = 1;
         while sp > 0 {
             sp -= 1;
             let node = &self.nodes[stack[sp] as usize];
-            if !slab(&node.bounds, o, inv, t0, t1) {
-                continue;
-            }
-            if node.count > 0 {
-                let first = node.first as usize;
-                for p in &self.prims[first..first + node.count as usize] {
-                    if slab(&p.bounds, o, inv, t0, t1) {
-                        hit(p.beam, p.s0, p.s1);
-                    }
+            let slab_axis = |lo: Vec4, hi: Vec4, o: Vec4, i: Vec4| {
+                let (a, c) = ((lo - o) * i, (hi - o) * i);
+                (a.min(c), a.max(c))
+            };
+            let (nx, fx) = slab_axis(node.lo[0], node.hi[0], ox, ix);
+            let (ny, fy) = slab_axis(node.lo[1], node.hi[1], oy, iy);
+            let (nz, fz) = slab_axis(node.lo[2], node.hi[2], oz, iz);
+            let near = nx.max(ny).max(nz).max(t0);
+            let far = fx.min(fy).min(fz).min(t1);
+            let mask = near.cmple(far).bitmask();
+            for lane in 0..4 {
+                let count = node.count[lane];
+                if mask & (1 << lane) == 0 || count == EMPTY_LANE {
+                    continue;
                 }
-            } else if sp + 2 <= stack.len() {
-                stack[sp] = node.first;
-                stack[sp + 1] = node.first + 1;
-                sp += 2;
+                if count > 0 {
+                    let first = node.child[lane] as usize;
+                    for p in &self.prims[first..first + count as usize] {
+                        if slab(&p.bounds, o, inv, t0.x, t1.x) {
+                            hit(p.beam, p.s0, p.s1);
+                        }
+                    }
+                } else if sp < stack.len() {
+                    stack[sp] = node.child[lane];
+                    sp += 1;
+                }
             }
         }
     }
+}
+
+/// Collapses the binary hierarchy (root first, as [`build_rec`] returns it) into 4-wide
+/// nodes: each takes up to four descendants, opening the largest interior one first.
+fn collapse(bin: &[Node]) -> Vec<Node4> {
+    let mut out = Vec::with_capacity(bin.len() / 2 + 1);
+    collapse_into(bin, 0, &mut out);
+    out
+}
+
+fn collapse_into(bin: &[Node], root: usize, out: &mut Vec<Node4>) -> u32 {
+    let me = out.len();
+    out.push(Node4 { lo: [Vec4::ZERO; 3], hi: [Vec4::ZERO; 3], child: [0; 4], count: [EMPTY_LANE; 4] });
+    let mut kids: Vec<usize> =
+        if bin[root].count > 0 { vec![root] } else { vec![bin[root].first as usize, bin[root].first as usize + 1] };
+    while kids.len() < 4 {
+        let open = kids
+            .iter()
+            .enumerate()
+            .filter(|(_, k)| bin[**k].count == 0)
+            .max_by(|a, b| bin[*a.1].bounds.area().total_cmp(&bin[*b.1].bounds.area()));
+        let Some((at, &k)) = open else { break };
+        kids.swap_remove(at);
+        kids.extend([bin[k].first as usize, bin[k].first as usize + 1]);
+    }
+    let mut node = out[me];
+    let (mut lo, mut hi) = ([[f32::INFINITY; 4]; 3], [[f32::NEG_INFINITY; 4]; 3]);
+    for (lane, &k) in kids.iter().enumerate() {
+        let b = bin[k].bounds;
+        for axis in 0..3 {
+            lo[axis][lane] = b.lo[axis];
+            hi[axis][lane] = b.hi[axis];
+        }
+        if bin[k].count > 0 {
+            node.child[lane] = bin[k].first;
+            node.count[lane] = bin[k].count;
+        } else {
+            node.count[lane] = 0;
+            node.child[lane] = collapse_into(bin, k, out);
+        }
+    }
+    node.lo = lo.map(Vec4::from_array);
+    node.hi = hi.map(Vec4::from_array);
+    out[me] = node;
+    me as u32
 }
 
 /// Where a beam's segments start and end along s: the first segment is `first` long (the
