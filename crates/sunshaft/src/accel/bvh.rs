@@ -13,7 +13,8 @@
 //! give the same image.
 //!
 //! Boxes are stored in f32, rounded outward, and built by recursive median splits on the
-//! longest axis of the centroids, in parallel (rayon::join). Hand-written: the crates that
+//! longest axis of the centroids, in parallel (rayon::join); the binary tree is then
+//! collapsed to 4-wide nodes whose four child boxes a ray tests at once in SIMD lanes. Hand-written: the crates that
 //! exist build over triangles or spheres, not over our conservative segment boxes.
 
 use crate::beam::Beam;
