@@ -345,3 +345,54 @@ fn build_rec(prims: &mut [Prim], offset: usize) -> Vec<Node> {
     nodes.extend(r[1..].iter().map(|n| fix(n, r_base)));
     nodes
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::beam::build::tests::tilted_beam;
+
+    /// Copies of a test beam on a grid, so the hierarchy has depth.
+    fn beams() -> Vec<Beam> {
+        let mut out = Vec::new();
+        for i in 0..30 {
+            for k in 0..30 {
+                let mut b = tilted_beam(0.02 * ((i + k) % 7) as f64);
+                let shift = DVec3::new(1.1 * i as f64, 0.0, -1.1 * k as f64);
+                b.p = b.p.map(|p| p + shift);
+                out.push(b);
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn traversal_finds_exactly_the_segment_boxes_the_ray_meets() {
+        let beams = beams();
+        let bvh = Bvh::build(&beams, DVec3::new(0.15, -1.0, 0.05).normalize());
+        assert!(bvh.nodes.len() > 10, "{} nodes", bvh.nodes.len());
+        let mut found_some = 0;
+        for k in 0..200 {
+            let origin = DVec3::new(0.16 * k as f64, -3.0 - 0.05 * (k % 13) as f64, 2.0 - 0.2 * (k % 17) as f64);
+            let dir = DVec3::new(0.5 + 0.01 * (k % 5) as f64, 0.3 - 0.04 * (k % 11) as f64, -0.8).normalize();
+            let ray = Ray { origin, dir, r_min: 0.0, r_max: 60.0 };
+            let mut got = Vec::new();
+            bvh.traverse(&ray, |beam, s0, s1| got.push((beam, s0.to_bits(), s1.to_bits())));
+            let (o, inv, t0, t1) = {
+                let o = shear_point(ray.origin, bvh.shear).as_vec3a();
+                let inv = Vec3::ONE / shear_point(ray.dir, bvh.shear).as_vec3a();
+                (o, inv, (ray.r_min as f32) * 0.999 - 1e-3, (ray.r_max as f32) * 1.001 + 1e-3)
+            };
+            let mut want: Vec<_> = bvh
+                .prims
+                .iter()
+                .filter(|p| slab(&p.bounds, o, inv, t0, t1))
+                .map(|p| (p.beam, p.s0.to_bits(), p.s1.to_bits()))
+                .collect();
+            got.sort_unstable();
+            want.sort_unstable();
+            assert_eq!(got, want, "ray {k}");
+            found_some += !got.is_empty() as usize;
+        }
+        assert!(found_some > 50, "only {found_some} rays met a box");
+    }
+}
