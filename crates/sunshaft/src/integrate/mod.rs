@@ -1,6 +1,7 @@
 //! The single-scattering integral along each crossed beam stretch (SPEC.md, Radiometry):
-//! the `physical` model integrates the exact fluence with adaptive quadrature
-//! ([`quadrature`]); the `thesis` model is the thesis's eq. 3.6 ([`thesis`]).
+//! the `physical` model integrates the exact fluence, over s on the pieces of the sweep in
+//! depth ([`sweep`]) or over r on the stretches between events ([`quadrature`]); the `thesis`
+//! model is the thesis's eq. 3.6 ([`thesis`]). [`trace_beam`] chooses the path.
 
 pub mod fastexp;
 pub mod quadrature;
