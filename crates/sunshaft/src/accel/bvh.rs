@@ -8,7 +8,7 @@
 //! bounded by the box of its two caustic triangles (which holds the segment: x(λ, s) is
 //! affine in s for fixed λ, and the shear is linear); the first is short enough that the
 //! beam's sideways spread within it stays under [`SPREAD_EDGES`] of its top edge, the next
-//! ones grow geometrically ([`segment_cuts`]), and there are at most [`MAX_SEGMENTS`]. Beams end at their cut-off s_max (floor or
+//! ones grow geometrically (`segment_cuts`), and there are at most [`MAX_SEGMENTS`]. Beams end at their cut-off s_max (floor or
 //! attenuation, see `scene::prepare`), which the brute force applies too, so both finders
 //! give the same image.
 //!

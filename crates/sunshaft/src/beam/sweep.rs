@@ -28,7 +28,7 @@ pub const MIN_COS: f64 = 1e-3;
 /// The ray as the beam's caustic triangles see it: the polynomials in s of the module text.
 #[derive(Debug, Clone, Copy)]
 pub struct Sweep {
-    /// u_k(s) = Σ_m u[k][m] s^m, k the vertex opposite the edge.
+    /// u_k(s) = Σ_m `u[k][m]` s^m, k the vertex opposite the edge.
     pub u: [[f64; 3]; 3],
     /// G(s) = Σ_k u_k(s).
     pub g: [f64; 3],
@@ -49,7 +49,7 @@ pub struct Piece {
     pub fold1: bool,
 }
 
-/// A beam seen from a fixed origin C (a pinhole camera's): u_k(s) = w·Σ_m M[k][m] s^m with
+/// A beam seen from a fixed origin C (a pinhole camera's): u_k(s) = w·Σ_m `M[k][m]` s^m with
 /// M_k(s) = (P_i + s t_i − C) × (P_j + s t_j − C), and H(s). Computed once per beam and
 /// camera, it leaves nine dot products per ray for [`Sweep`].
 #[derive(Debug, Clone, Copy)]
