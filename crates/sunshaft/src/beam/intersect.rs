@@ -343,17 +343,10 @@ fn box_hit(ray: &Ray, (lo, hi): (DVec3, DVec3)) -> bool {
 /// where two preimages merge, dr/ds = 0, i.e. the quartic H'G − HG' = 0 (SPEC.md: the
 /// Jacobian J = −∂h/∂s vanishes there). Roots whose λ lies in the triangle are fold events.
 fn fold_crossings(beam: &Beam, ray: &Ray, ev: &mut Vec<Event>) {
-    let u = ray.origin - beam.p[0];
-    let t0 = beam.t[0];
     let c = &beam.c;
-    let h = [u.dot(c[0]), u.dot(c[1]) - t0.dot(c[0]), u.dot(c[2]) - t0.dot(c[1]), -t0.dot(c[2])];
+    let h = beam.cubic(ray.origin);
     let g = [ray.dir.dot(c[0]), ray.dir.dot(c[1]), ray.dir.dot(c[2])];
-    let dh = [h[1], 2.0 * h[2], 3.0 * h[3]];
-    let dg = [g[1], 2.0 * g[2]];
-    let a = poly::mul(&dh, &g);
-    let b = poly::mul(&h, &dg);
-    let quartic: [f64; 5] = std::array::from_fn(|k| a[k] - b[k]);
-    for &s in poly::roots_in(&quartic, beam.s_fold, beam.s_fold_end).as_slice() {
+    for &s in poly::roots_in(&poly::turning_quartic(&h, &g), beam.s_fold, beam.s_fold_end).as_slice() {
         let gs = poly::eval(&g, s);
         if gs == 0.0 {
             continue;

@@ -142,17 +142,7 @@ pub fn quadratic_roots(c0: f64, c1: f64, c2: f64, lo: f64, hi: f64) -> Roots {
 
 /// Roots of c0 + c1 x + c2 x² (c2 ≠ 0) in [lo, hi] by the cancellation-free formula.
 fn quadratic(c0: f64, c1: f64, c2: f64, lo: f64, hi: f64, out: &mut Roots) {
-    let disc = c1 * c1 - 4.0 * c2 * c0;
-    if disc < 0.0 {
-        return;
-    }
-    let q = -0.5 * (c1 + c1.signum() * disc.sqrt());
-    let (mut x0, mut x1) = if q != 0.0 {
-        (q / c2, c0 / q)
-    } else {
-        // c1 = 0 and c0 = 0: a double root at 0.
-        (0.0, 0.0)
-    };
+    let [mut x0, mut x1] = quadratic_pair(&[c0, c1, c2]);
     if x0 > x1 {
         std::mem::swap(&mut x0, &mut x1);
     }
@@ -161,6 +151,36 @@ fn quadratic(c0: f64, c1: f64, c2: f64, lo: f64, hi: f64, out: &mut Roots) {
             out.push(x);
         }
     }
+}
+
+/// The two roots of c0 + c1 x + c2 x² in the form without cancellation, unsorted (NaN where
+/// there is none; both for a double root; c2 = 0 gives the linear root and NaN).
+#[inline]
+pub fn quadratic_pair(c: &[f64; 3]) -> [f64; 2] {
+    let [c0, c1, c2] = *c;
+    if c2 == 0.0 {
+        return [-c0 / c1, f64::NAN];
+    }
+    let disc = c1 * c1 - 4.0 * c2 * c0;
+    if disc < 0.0 {
+        return [f64::NAN; 2];
+    }
+    let q = -0.5 * (c1 + disc.sqrt().copysign(c1));
+    if q == 0.0 {
+        // c1 = 0 and c0 = 0: a double root at 0.
+        return [0.0, 0.0];
+    }
+    [q / c2, c0 / q]
+}
+
+/// The numerator H'G − HG' of (H/G)' for a cubic H and a quadratic G: a quartic whose roots
+/// are where H/G turns (for the beams, where r(s) = −H/G turns back at a fold).
+pub fn turning_quartic(h: &[f64; 4], g: &[f64; 3]) -> [f64; 5] {
+    let dh = [h[1], 2.0 * h[2], 3.0 * h[3]];
+    let dg = [g[1], 2.0 * g[2]];
+    let a = mul(&dh, g);
+    let b = mul(h, &dg);
+    std::array::from_fn(|k| a[k] - b[k])
 }
 
 /// The root of a polynomial that is monotone on [a, b], if f(a) and f(b) bracket zero.

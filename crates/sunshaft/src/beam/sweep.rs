@@ -96,12 +96,11 @@ impl Sweep {
         -poly::eval(&self.h, s) / self.g_at(s)
     }
 
-    /// The barycentric coordinates λ(s) of that point, and G(s).
+    /// The barycentric coordinates λ(s) of that point, and 1/G(s).
     #[inline]
     pub fn lambda_at(&self, s: f64) -> ([f64; 3], f64) {
-        let g = self.g_at(s);
-        let inv = 1.0 / g;
-        (self.u.map(|c| ((c[2] * s + c[1]) * s + c[0]) * inv), g)
+        let inv = 1.0 / self.g_at(s);
+        (self.u.map(|c| ((c[2] * s + c[1]) * s + c[0]) * inv), inv)
     }
 }
 
@@ -126,7 +125,7 @@ pub fn pieces(beam: &Beam, ray: &Ray, sw: &Sweep, s_range: (f64, f64), out: &mut
     for (k, c) in sw.u.iter().enumerate() {
         let mut roots = [f64::NAN; 2];
         if poly::quadratic_may_vanish(c[0], c[1], c[2], s_lo, s_hi) {
-            roots = quadratic_pair(c).map(|s| if s > s_lo && s < s_hi { s } else { f64::NAN });
+            roots = poly::quadratic_pair(c).map(|s| if s > s_lo && s < s_hi { s } else { f64::NAN });
             if roots[0].is_nan() || roots[1] < roots[0] {
                 roots.swap(0, 1);
             }
@@ -197,25 +196,6 @@ pub fn pieces(beam: &Beam, ray: &Ray, sw: &Sweep, s_range: (f64, f64), out: &mut
     true
 }
 
-/// The two roots of c0 + c1 s + c2 s² (NaN where there is none; both for a double root),
-/// in the form without cancellation.
-#[inline]
-fn quadratic_pair(c: &[f64; 3]) -> [f64; 2] {
-    let [c0, c1, c2] = *c;
-    if c2 == 0.0 {
-        return [-c0 / c1, f64::NAN];
-    }
-    let disc = c1 * c1 - 4.0 * c2 * c0;
-    if disc < 0.0 {
-        return [f64::NAN; 2];
-    }
-    let q = -0.5 * (c1 + disc.sqrt().copysign(c1));
-    if q == 0.0 {
-        return [0.0, 0.0];
-    }
-    [q / c2, c0 / q]
-}
-
 /// An s-interval on which the ray's line is inside the triangles, if well conditioned
 /// (false: the ray lies nearly in a triangle's plane there).
 fn add_interval(
@@ -241,13 +221,7 @@ fn interval(beam: &Beam, ray: &Ray, sw: &Sweep, a: f64, b: f64, out: &mut Vec<Pi
     let (lo, hi) = (a.max(beam.s_fold), b.min(beam.s_fold_end));
     let mut turns = poly::Roots::default();
     if lo <= hi {
-        let h = &sw.h;
-        let dh = [h[1], 2.0 * h[2], 3.0 * h[3]];
-        let dg = [sw.g[1], 2.0 * sw.g[2]];
-        let p = poly::mul(&dh, &sw.g);
-        let q = poly::mul(h, &dg);
-        let quartic: [f64; 5] = std::array::from_fn(|k| p[k] - q[k]);
-        turns = poly::roots_in(&quartic, lo, hi);
+        turns = poly::roots_in(&poly::turning_quartic(&sw.h, &sw.g), lo, hi);
     }
     let mut s0 = a;
     let mut fold0 = false;

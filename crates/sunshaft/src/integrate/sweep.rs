@@ -25,8 +25,7 @@ const SIMPSON_ACCEPT: f64 = 0.01;
 /// The physical model's integrand in s (module text).
 #[inline]
 pub fn physical_integrand(beam: &Beam, ray: &Ray, medium: &Medium, sw: &Sweep, s: f64) -> Rgb {
-    let inv = 1.0 / sw.g_at(s);
-    let l = sw.u.map(|c| ((c[2] * s + c[1]) * s + c[0]) * inv);
+    let (l, inv) = sw.lambda_at(s);
     let r = -crate::beam::poly::eval(&sw.h, s) * inv;
     let d = l[0] * beam.t[0] + l[1] * beam.t[1] + l[2] * beam.t[2];
     let dl = d.length();
