@@ -167,6 +167,7 @@ impl Bvh {
 
     /// Calls `hit` with the beam and the s-range of every segment box the ray's range
     /// [r_min, r_max] passes through (a beam may come more than once).
+    #[inline(always)]
     pub fn traverse(&self, ray: &Ray, mut hit: impl FnMut(u32, f32, f32)) {
         if self.prims.is_empty() {
             return;

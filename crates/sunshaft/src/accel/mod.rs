@@ -47,6 +47,7 @@ impl Accel {
     /// The beams `ray` may cross, without repeats (in no particular order for the BVH: the
     /// sum over beams then differs from the brute force's only by rounding), each with the
     /// union of the s-ranges of its segments that the ray meets.
+    #[inline(always)]
     pub fn candidates<'q>(&self, ray: &Ray, q: &'q mut Query) -> &'q [Candidate] {
         q.hits.clear();
         match self {

@@ -113,6 +113,7 @@ pub fn make_beam(p: [DVec3; 3], t: [DVec3; 3], flux: Rgb, settings: &BeamSetting
         e,
         f,
         c,
+        c_len: c.map(|v| v.length()),
         flux,
         area,
         s_max,

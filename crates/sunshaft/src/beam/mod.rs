@@ -29,6 +29,8 @@ pub struct Beam {
     /// e1(s) × e2(s) = c0 + s c1 + s² c2, with e_k(s) = E_k + s F_k: twice the caustic
     /// triangle's area vector A_c(s).
     pub c: [DVec3; 3],
+    /// |c0|, |c1|, |c2|: |e1(s) × e2(s)| ≤ |c0| + s|c1| + s²|c2| for s ≥ 0.
+    pub c_len: [f64; 3],
     /// Flux Φ into the beam (model "physical": E·T·max(0, −A_s·ω), SPEC.md Radiometry).
     pub flux: Rgb,
     /// |A_s|, the specular triangle's plain area (model "thesis").

@@ -108,6 +108,7 @@ impl Sweep {
 /// [0, s_max]; the finder may know that the ray meets the beam only there), in increasing
 /// s, appended to `out`. Returns false, with nothing appended, if the sweep is
 /// ill-conditioned (see the module text): then the caller must use the events in r.
+#[inline(always)]
 pub fn pieces(beam: &Beam, ray: &Ray, sw: &Sweep, s_range: (f64, f64), out: &mut Vec<Piece>) -> bool {
     let (s_lo, s_hi) = (s_range.0.max(0.0), s_range.1.min(beam.s_max));
     if s_lo >= s_hi || s_lo.is_nan() || s_hi.is_nan() {
@@ -116,26 +117,31 @@ pub fn pieces(beam: &Beam, ray: &Ray, sw: &Sweep, s_range: (f64, f64), out: &mut
     let s_max = beam.s_max;
     // Each u_k's roots inside (s_lo, s_hi), tagged with k and sorted (at most 6), and its
     // sign at s_lo. A root flips the sign (a double root, reported twice, flips it back).
-    // The sign is read where the polynomial is far from its roots, at the middle of the
-    // longest stretch between them, and carried to s_lo by the parity of the roots passed:
-    // an evaluation next to a root could get it wrong and spoil every stretch after.
+    // The sign at s_lo follows from the roots themselves, not from an evaluation there
+    // (which next to a root could disagree with the root's side of s_lo and spoil every
+    // stretch after): a quadratic has the sign of c2 outside its roots and the other one
+    // between them, so sign(s_lo) = sign(c2)·(−1)^(roots ≤ s_lo).
     let mut sign = [false; 3];
     let mut cuts = [(0.0f64, 0usize); 6];
     let mut n = 0;
     for (k, c) in sw.u.iter().enumerate() {
-        let mut roots = [f64::NAN; 2];
-        if poly::quadratic_may_vanish(c[0], c[1], c[2], s_lo, s_hi) {
-            roots = poly::quadratic_pair(c).map(|s| if s > s_lo && s < s_hi { s } else { f64::NAN });
-            if roots[0].is_nan() || roots[1] < roots[0] {
-                roots.swap(0, 1);
-            }
+        let [c0, c1, c2] = *c;
+        let f_lo = c0 + s_lo * (c1 + s_lo * c2);
+        if !poly::quadratic_may_vanish(c0, c1, c2, s_lo, s_hi) {
+            sign[k] = f_lo > 0.0;
+            continue;
         }
-        let mut ends = [s_lo, s_hi, s_hi, s_hi];
-        let mut m = 1;
-        for &r in &roots {
-            if !r.is_nan() {
-                ends[m] = r;
-                m += 1;
+        let pair = poly::quadratic_pair(c);
+        sign[k] = if c2 == 0.0 {
+            // Linear: positive beyond the root where c1 > 0.
+            (pair[0] <= s_lo) == (c1 > 0.0)
+        } else {
+            // NaN roots (no real ones) compare false.
+            let below = (pair[0] <= s_lo) as usize + (pair[1] <= s_lo) as usize;
+            (c2 > 0.0) == below.is_multiple_of(2)
+        };
+        for r in pair {
+            if r > s_lo && r < s_hi {
                 let mut j = n;
                 while j > 0 && cuts[j - 1].0 > r {
                     cuts[j] = cuts[j - 1];
@@ -145,22 +151,10 @@ pub fn pieces(beam: &Beam, ray: &Ray, sw: &Sweep, s_range: (f64, f64), out: &mut
                 n += 1;
             }
         }
-        let (mut best, mut len) = (0, -1.0);
-        for j in 0..m {
-            if ends[j + 1] - ends[j] > len {
-                (best, len) = (j, ends[j + 1] - ends[j]);
-            }
-        }
-        let x = 0.5 * (ends[best] + ends[best + 1]);
-        sign[k] = ((c[0] + x * (c[1] + x * c[2]) > 0.0) as usize + best) % 2 == 1;
     }
     let start = out.len();
     let tiny = 1e-13 * (1.0 + s_max);
-    // |G| < MIN_COS |e1×e2| |w|, without square roots.
-    let ill = |s: f64| {
-        let g = sw.g_at(s);
-        g * g < MIN_COS * MIN_COS * beam.cross_at(s).length_squared() * ray.dir.length_squared()
-    };
+    let cond = Conditioning::new(beam, ray, sw);
     let mut a = s_lo;
     let mut inside_from = None;
     // The stretches between the cuts, the last one ending at s_hi (no edge function).
@@ -168,7 +162,7 @@ pub fn pieces(beam: &Beam, ray: &Ray, sw: &Sweep, s_range: (f64, f64), out: &mut
         // Roots of the u_k that (nearly) coincide: where the ray's line lies in a
         // triangle's plane all three vanish together, and a whole chord would map to this
         // sliver of s if G is small there.
-        if b - a <= 1e-6 * (1.0 + s_max) && ill(0.5 * (a + b)) {
+        if b - a <= 1e-6 * (1.0 + s_max) && cond.ill(0.5 * (a + b)) {
             out.truncate(start);
             return false;
         }
@@ -177,7 +171,7 @@ pub fn pieces(beam: &Beam, ray: &Ray, sw: &Sweep, s_range: (f64, f64), out: &mut
             inside_from.get_or_insert(a);
         } else if !inside
             && let Some(from) = inside_from.take()
-            && !add_interval(beam, ray, sw, from, a, &ill, out)
+            && !add_interval(beam, ray, sw, from, a, &cond, out)
         {
             out.truncate(start);
             return false;
@@ -188,7 +182,7 @@ pub fn pieces(beam: &Beam, ray: &Ray, sw: &Sweep, s_range: (f64, f64), out: &mut
         a = b;
     }
     if let Some(from) = inside_from
-        && !add_interval(beam, ray, sw, from, s_hi, &ill, out)
+        && !add_interval(beam, ray, sw, from, s_hi, &cond, out)
     {
         out.truncate(start);
         return false;
@@ -196,18 +190,36 @@ pub fn pieces(beam: &Beam, ray: &Ray, sw: &Sweep, s_range: (f64, f64), out: &mut
     true
 }
 
+/// The conditioning test of the module text: |G(s)| < [`MIN_COS`]·|e1×e2(s)|·|w|.
+struct Conditioning<'a> {
+    beam: &'a Beam,
+    g: [f64; 3],
+    /// MIN_COS²·|w|².
+    scale: f64,
+}
+
+impl<'a> Conditioning<'a> {
+    fn new(beam: &'a Beam, ray: &Ray, sw: &Sweep) -> Self {
+        Conditioning { beam, g: sw.g, scale: MIN_COS * MIN_COS * ray.dir.length_squared() }
+    }
+
+    /// Whether the sweep is ill-conditioned at s. Most calls are settled by the bound
+    /// |e1×e2(s)| ≤ |c0| + s|c1| + s²|c2| (s ≥ 0), without the cross product; no square roots.
+    #[inline]
+    fn ill(&self, s: f64) -> bool {
+        let g = (self.g[2] * s + self.g[1]) * s + self.g[0];
+        let [n0, n1, n2] = self.beam.c_len;
+        let bound = (n2 * s + n1) * s + n0;
+        let g2 = g * g;
+        g2 < self.scale * bound * bound && g2 < self.scale * self.beam.cross_at(s).length_squared()
+    }
+}
+
 /// An s-interval on which the ray's line is inside the triangles, if well conditioned
 /// (false: the ray lies nearly in a triangle's plane there).
-fn add_interval(
-    beam: &Beam,
-    ray: &Ray,
-    sw: &Sweep,
-    a: f64,
-    b: f64,
-    ill: &impl Fn(f64) -> bool,
-    out: &mut Vec<Piece>,
-) -> bool {
-    if [a, 0.5 * (a + b), b].into_iter().any(ill) {
+#[inline(always)]
+fn add_interval(beam: &Beam, ray: &Ray, sw: &Sweep, a: f64, b: f64, cond: &Conditioning, out: &mut Vec<Piece>) -> bool {
+    if cond.ill(a) || cond.ill(0.5 * (a + b)) || cond.ill(b) {
         return false;
     }
     interval(beam, ray, sw, a, b, out);
@@ -217,6 +229,7 @@ fn add_interval(
 /// One s-interval on which the ray's line is inside the triangles: split where r(s) turns
 /// back (the fold, roots of H'G − HG' = −G² dr/ds) and clip each monotone piece to the
 /// ray's range.
+#[inline(always)]
 fn interval(beam: &Beam, ray: &Ray, sw: &Sweep, a: f64, b: f64, out: &mut Vec<Piece>) {
     let (lo, hi) = (a.max(beam.s_fold), b.min(beam.s_fold_end));
     let mut turns = poly::Roots::default();
@@ -234,6 +247,7 @@ fn interval(beam: &Beam, ray: &Ray, sw: &Sweep, a: f64, b: f64, out: &mut Vec<Pi
 }
 
 /// A monotone piece [s0, s1], clipped to r ∈ [r_min, r_max].
+#[inline(always)]
 fn clip(ray: &Ray, sw: &Sweep, s0: f64, s1: f64, fold0: bool, fold1: bool, out: &mut Vec<Piece>) {
     let mut p = Piece { s0, s1, r0: sw.r_at(s0), r1: sw.r_at(s1), fold0, fold1 };
     if !(p.r0.max(p.r1) > ray.r_min && p.r0.min(p.r1) < ray.r_max) {

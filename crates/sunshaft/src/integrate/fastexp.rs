@@ -11,10 +11,17 @@ use crate::scene::Rgb;
 /// relative error below 3·10⁻⁷ + |v|·6·10⁻⁸ (the rounding of v to f32; 5·10⁻⁶ at the
 /// steepest cut-off attenuation), far inside the integrals' 10⁻³. Exponents below −87
 /// give e^−87 ≈ 1.6·10⁻³⁸ (an attenuation that counts for nothing).
-#[inline]
+#[inline(always)]
 pub fn exp_rgb(v: Rgb) -> Rgb {
+    let e = exp_lanes(glam::Vec4::new(v.x as f32, v.y as f32, v.z as f32, 0.0));
+    Rgb::new(e.x as f64, e.y as f64, e.z as f64)
+}
+
+/// e^x in each of four f32 lanes, as [`exp_rgb`] (the same error bound).
+#[inline(always)]
+pub fn exp_lanes(x: glam::Vec4) -> glam::Vec4 {
     use glam::Vec4;
-    let x = Vec4::new(v.x as f32, v.y as f32, v.z as f32, 0.0).clamp(Vec4::splat(-87.0), Vec4::splat(88.0));
+    let x = x.clamp(Vec4::splat(-87.0), Vec4::splat(88.0));
     // x = n ln2 + r, |r| ≤ ln2/2 (n rounded by the 1.5·2²³ trick).
     const ROUND32: f32 = 12_582_912.0;
     let n = (x * std::f32::consts::LOG2_E + Vec4::splat(ROUND32)) - Vec4::splat(ROUND32);
@@ -26,8 +33,7 @@ pub fn exp_rgb(v: Rgb) -> Rgb {
     }
     // 2^n by the exponent bits (−126 ≤ n ≤ 127 after the clamp).
     let scale = |n: f32| f32::from_bits(((n as i32 + 127) as u32) << 23);
-    let e = p * Vec4::new(scale(n.x), scale(n.y), scale(n.z), 1.0);
-    Rgb::new(e.x as f64, e.y as f64, e.z as f64)
+    p * Vec4::new(scale(n.x), scale(n.y), scale(n.z), scale(n.w))
 }
 
 #[cfg(test)]

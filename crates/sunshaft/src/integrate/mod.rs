@@ -78,6 +78,7 @@ impl Default for Hint<'_> {
 /// With exact side crossings the chord is swept in depth ([`crate::beam::sweep`]: one
 /// stretch per preimage branch, each monotone in r); where that is ill-conditioned, and for
 /// the thesis's secant method, by events in r ([`trace_beam_in_r`]).
+#[inline(always)]
 pub fn trace_beam(
     beam: &Beam,
     ray: &Ray,

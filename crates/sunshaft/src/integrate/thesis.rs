@@ -13,6 +13,7 @@ use crate::scene::Rgb;
 /// (r2 − r1) b e^{−b(r1+s1)} [L1 g1(bM) + (L2 − L1) g2(bM)], with g1(k) = (1 − e^{−k})/k and
 /// g2(k) = (1 − e^{−k}(1 + k))/k², which has no division by M: M = 0 whenever the view ray
 /// runs along the beam (looking toward the sun), and there g1 → 1, g2 → 1/2 (by series).
+#[inline(always)]
 pub fn eq_3_6(r1: f64, r2: f64, s1: f64, s2: f64, l1: Rgb, l2: Rgb, b: Rgb) -> Rgb {
     let m = r2 - r1 + s2 - s1;
     let ch = |l1: f64, l2: f64, b: f64| {

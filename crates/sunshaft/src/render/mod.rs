@@ -49,6 +49,7 @@ pub struct RayStats {
 
 impl Tracer {
     /// Every crossed beam stretch along `ray`, beam by beam in increasing beam index.
+    #[inline(always)]
     pub fn trace(&mut self, scene: &Scene, ray: &Ray, mut sink: impl FnMut(u32, Contribution)) -> RayStats {
         let mut stats = RayStats::default();
         let cands = scene.accel.candidates(ray, &mut self.query);
@@ -71,6 +72,7 @@ impl Tracer {
     }
 
     /// The radiance along `ray`: the sum over all crossed stretches.
+    #[inline(always)]
     pub fn radiance(&mut self, scene: &Scene, ray: &Ray) -> Rgb {
         let mut sum = Rgb::ZERO;
         let s = self.trace(scene, ray, |_, c| sum += c.value);
@@ -79,14 +81,15 @@ impl Tracer {
     }
 
     /// Pixel (i, j): the average over its samples.
+    #[inline(always)]
     pub fn pixel(&mut self, scene: &Scene, offsets: &[(f64, f64)], i: usize, j: usize) -> Rgb {
-        let sum: Rgb = offsets
-            .iter()
-            .map(|&(a, b)| {
-                let ray = scene.ray(scene.camera.direction(i, j, a, b));
-                self.radiance(scene, &ray)
-            })
-            .sum();
+        // A plain loop, not an iterator adaptor: everything here must inline into
+        // `render_tile` to be compiled with its CPU features.
+        let mut sum = Rgb::ZERO;
+        for &(a, b) in offsets {
+            let ray = scene.ray(scene.camera.direction(i, j, a, b));
+            sum += self.radiance(scene, &ray);
+        }
         sum / offsets.len() as f64
     }
 }
@@ -119,11 +122,7 @@ pub fn render_with_totals(
             .map_init(Tracer::default, |tracer, &(x0, y0)| {
                 let (x1, y1) = ((x0 + TILE).min(w), (y0 + TILE).min(h));
                 let mut px = Vec::with_capacity((x1 - x0) * (y1 - y0));
-                for j in y0..y1 {
-                    for i in x0..x1 {
-                        px.push(tracer.pixel(scene, &offsets, i, j));
-                    }
-                }
+                render_tile(tracer, scene, &offsets, (x0, x1), (y0, y1), &mut px);
                 let n = done.fetch_add(px.len(), Ordering::Relaxed) + px.len();
                 progress(n, w * h);
                 if let Ok(mut t) = totals.lock() {
@@ -144,6 +143,27 @@ pub fn render_with_totals(
     }
     let totals = totals.into_inner().unwrap_or_default();
     Ok((image, totals))
+}
+
+/// The pixels of one tile, row by row. The whole ray path (finder, sweep, integrals) is
+/// inlined here and compiled twice: for the baseline x86-64 and for AVX2 + FMA (4-wide f64
+/// lanes, fused multiply-adds), chosen at run time by the CPU's features (the
+/// `multiversion` crate does the detection and the dispatch), so one binary runs everywhere
+/// and uses the wide lanes where they exist.
+#[multiversion::multiversion(targets("x86_64+avx2+fma"))]
+fn render_tile(
+    tracer: &mut Tracer,
+    scene: &Scene,
+    offsets: &[(f64, f64)],
+    (x0, x1): (usize, usize),
+    (y0, y1): (usize, usize),
+    px: &mut Vec<Rgb>,
+) {
+    for j in y0..y1 {
+        for i in x0..x1 {
+            px.push(tracer.pixel(scene, offsets, i, j));
+        }
+    }
 }
 
 /// Average finder and crossing counts over every `stride`-th pixel centre (for benchmarks
