@@ -54,7 +54,9 @@ pub struct Piece {
 /// camera, it leaves nine dot products per ray for [`Sweep`].
 #[derive(Debug, Clone, Copy)]
 pub struct Viewed {
-    m: [[DVec3; 3]; 3],
+    /// The x, y and z components of `M[k][m]` at index 3k + m (structure of arrays: the nine
+    /// dot products run in SIMD lanes).
+    m: [[f64; 9]; 3],
     h: [f64; 4],
 }
 
@@ -64,7 +66,9 @@ impl Viewed {
         let a = beam.p.map(|p| p - origin);
         let t = &beam.t;
         let edge = |i: usize, j: usize| [a[i].cross(a[j]), a[i].cross(t[j]) + t[i].cross(a[j]), t[i].cross(t[j])];
-        Viewed { m: [edge(1, 2), edge(2, 0), edge(0, 1)], h: beam.cubic(origin) }
+        let m = [edge(1, 2), edge(2, 0), edge(0, 1)];
+        let component = |c: usize| std::array::from_fn(|i| m[i / 3][i % 3][c]);
+        Viewed { m: [component(0), component(1), component(2)], h: beam.cubic(origin) }
     }
 }
 
@@ -78,8 +82,12 @@ impl Sweep {
     /// The polynomials for a ray in direction `w` from the origin `view` was made for.
     #[inline]
     pub fn from_view(view: &Viewed, w: DVec3) -> Self {
-        // By index: `map` on the arrays would copy all 27 vectors first.
-        let u: [[f64; 3]; 3] = std::array::from_fn(|k| std::array::from_fn(|m| w.dot(view.m[k][m])));
+        let [mx, my, mz] = &view.m;
+        let mut f = [0.0; 9];
+        for i in 0..9 {
+            f[i] = w.x * mx[i] + w.y * my[i] + w.z * mz[i];
+        }
+        let u: [[f64; 3]; 3] = std::array::from_fn(|k| [f[3 * k], f[3 * k + 1], f[3 * k + 2]]);
         let g = std::array::from_fn(|m| u[0][m] + u[1][m] + u[2][m]);
         Sweep { u, g, h: view.h }
     }
@@ -121,27 +129,50 @@ pub fn pieces(beam: &Beam, ray: &Ray, sw: &Sweep, s_range: (f64, f64), out: &mut
     // (which next to a root could disagree with the root's side of s_lo and spoil every
     // stretch after): a quadratic has the sign of c2 outside its roots and the other one
     // between them, so sign(s_lo) = sign(c2)·(−1)^(roots ≤ s_lo).
-    let mut sign = [false; 3];
-    let mut cuts = [(0.0f64, 0usize); 6];
-    let mut n = 0;
-    for (k, c) in sw.u.iter().enumerate() {
-        let [c0, c1, c2] = *c;
-        let f_lo = c0 + s_lo * (c1 + s_lo * c2);
-        if !poly::quadratic_may_vanish(c0, c1, c2, s_lo, s_hi) {
-            sign[k] = f_lo > 0.0;
-            continue;
-        }
-        let pair = poly::quadratic_pair(c);
-        sign[k] = if c2 == 0.0 {
+    //
+    // The three edge functions go side by side in lanes (lane 3 is the constant 1, which
+    // never vanishes), branch-free, so that the compiler keeps them in SIMD registers:
+    // `poly::quadratic_may_vanish` and `poly::quadratic_pair`, lane by lane.
+    let coef = |m: usize| -> [f64; 4] { [sw.u[0][m], sw.u[1][m], sw.u[2][m], if m == 0 { 1.0 } else { 0.0 }] };
+    let (c0, c1, c2) = (coef(0), coef(1), coef(2));
+    let mut sign = [false; 4];
+    let mut roots = [[f64::NAN; 2]; 4];
+    for k in 0..4 {
+        let (a, b, c) = (c0[k], c1[k], c2[k]);
+        let (f_lo, f_hi) = (a + s_lo * (b + s_lo * c), a + s_hi * (b + s_hi * c));
+        let (d_lo, d_hi) = (b + 2.0 * c * s_lo, b + 2.0 * c * s_hi);
+        let extremum_inside = d_lo < 0.0 && d_hi > 0.0 || d_lo > 0.0 && d_hi < 0.0;
+        let may_vanish = !(f_lo > 0.0 && f_hi > 0.0 || f_lo < 0.0 && f_hi < 0.0) || extremum_inside;
+        let disc = b * b - 4.0 * c * a;
+        let q = -0.5 * (b + disc.max(0.0).sqrt().copysign(b));
+        let (x0, x1) = (q / c, a / q);
+        let pair = if c == 0.0 {
+            [-a / b, f64::NAN]
+        } else if disc < 0.0 {
+            [f64::NAN; 2]
+        } else if q == 0.0 {
+            // c1 = 0 and c0 = 0: a double root at 0.
+            [0.0, 0.0]
+        } else {
+            [x0, x1]
+        };
+        let by_roots = if c == 0.0 {
             // Linear: positive beyond the root where c1 > 0.
-            (pair[0] <= s_lo) == (c1 > 0.0)
+            (pair[0] <= s_lo) == (b > 0.0)
         } else {
             // NaN roots (no real ones) compare false.
-            let below = (pair[0] <= s_lo) as usize + (pair[1] <= s_lo) as usize;
-            (c2 > 0.0) == below.is_multiple_of(2)
+            (c > 0.0) == ((pair[0] <= s_lo) == (pair[1] <= s_lo))
         };
-        for r in pair {
-            if r > s_lo && r < s_hi {
+        sign[k] = if may_vanish { by_roots } else { f_lo > 0.0 };
+        let keep = |x: f64| if may_vanish && x > s_lo && x < s_hi { x } else { f64::NAN };
+        roots[k] = [keep(pair[0]), keep(pair[1])];
+    }
+    // The cuts, and s_hi as a sentinel after the last (no edge function).
+    let mut cuts = [(0.0f64, 0usize); 7];
+    let mut n = 0;
+    for (k, pair) in roots.iter().take(3).enumerate() {
+        for &r in pair {
+            if !r.is_nan() {
                 let mut j = n;
                 while j > 0 && cuts[j - 1].0 > r {
                     cuts[j] = cuts[j - 1];
@@ -152,13 +183,14 @@ pub fn pieces(beam: &Beam, ray: &Ray, sw: &Sweep, s_range: (f64, f64), out: &mut
             }
         }
     }
+    cuts[n] = (s_hi, usize::MAX);
     let start = out.len();
     let tiny = 1e-13 * (1.0 + s_max);
     let cond = Conditioning::new(beam, ray, sw);
     let mut a = s_lo;
     let mut inside_from = None;
-    // The stretches between the cuts, the last one ending at s_hi (no edge function).
-    for &(b, k) in cuts[..n].iter().chain(std::iter::once(&(s_hi, usize::MAX))) {
+    // The stretches between the cuts, the last one ending at s_hi.
+    for &(b, k) in &cuts[..=n] {
         // Roots of the u_k that (nearly) coincide: where the ray's line lies in a
         // triangle's plane all three vanish together, and a whole chord would map to this
         // sliver of s if G is small there.

@@ -22,18 +22,22 @@ pub fn exp_rgb(v: Rgb) -> Rgb {
 pub fn exp_lanes(x: glam::Vec4) -> glam::Vec4 {
     use glam::Vec4;
     let x = x.clamp(Vec4::splat(-87.0), Vec4::splat(88.0));
-    // x = n ln2 + r, |r| ≤ ln2/2 (n rounded by the 1.5·2²³ trick).
+    // x = n ln2 + r, |r| ≤ ln2/2 (n rounded by the 1.5·2²³ trick: t = 1.5·2²³ + n is
+    // exact, and its bits are those of 1.5·2²³ plus n).
     const ROUND32: f32 = 12_582_912.0;
-    let n = (x * std::f32::consts::LOG2_E + Vec4::splat(ROUND32)) - Vec4::splat(ROUND32);
+    let t = x * std::f32::consts::LOG2_E + Vec4::splat(ROUND32);
+    let n = t - Vec4::splat(ROUND32);
     let r = (x - n * 0.693_145_75) - n * 1.428_606_8e-6;
     // Taylor to r⁷: |r|⁸/8! < 6·10⁻¹⁰.
     let mut p = Vec4::splat(1.0 / 5040.0);
     for c in [1.0 / 720.0, 1.0 / 120.0, 1.0 / 24.0, 1.0 / 6.0, 0.5, 1.0, 1.0] {
         p = p * r + Vec4::splat(c);
     }
-    // 2^n by the exponent bits (−126 ≤ n ≤ 127 after the clamp).
-    let scale = |n: f32| f32::from_bits(((n as i32 + 127) as u32) << 23);
-    p * Vec4::new(scale(n.x), scale(n.y), scale(n.z), scale(n.w))
+    // 2^n by the exponent bits (−126 ≤ n ≤ 127 after the clamp), integer arithmetic on
+    // t's bits (no float-to-integer conversion).
+    let base = ROUND32.to_bits();
+    let scale = t.to_array().map(|t| f32::from_bits(t.to_bits().wrapping_sub(base).wrapping_add(127) << 23));
+    p * Vec4::from_array(scale)
 }
 
 #[cfg(test)]
