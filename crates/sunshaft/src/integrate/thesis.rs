@@ -16,11 +16,23 @@ use crate::scene::Rgb;
 #[inline(always)]
 pub fn eq_3_6(r1: f64, r2: f64, s1: f64, s2: f64, l1: Rgb, l2: Rgb, b: Rgb) -> Rgb {
     let m = r2 - r1 + s2 - s1;
-    let ch = |l1: f64, l2: f64, b: f64| {
-        let k = b * m;
-        (r2 - r1) * b * (-b * (r1 + s1)).exp() * (l1 * g1(k) + (l2 - l1) * g2(k))
+    let k = [b.x * m, b.y * m, b.z * m, 0.0];
+    // Usually every channel takes the series: then all of them at once, in lanes.
+    let (g1k, g2k) = if k.iter().all(|k| k.abs() < 0.5) {
+        (series_lanes(k, &SERIES_G1), series_lanes(k, &SERIES_G2))
+    } else {
+        (k.map(g1), k.map(g2))
     };
-    Rgb::new(ch(l1.x, l2.x, b.x), ch(l1.y, l2.y, b.y), ch(l1.z, l2.z, b.z))
+    let ch = |i: usize, l1: f64, l2: f64, b: f64| {
+        (r2 - r1) * b * (-b * (r1 + s1)).exp() * (l1 * g1k[i] + (l2 - l1) * g2k[i])
+    };
+    Rgb::new(ch(0, l1.x, l2.x, b.x), ch(1, l1.y, l2.y, b.y), ch(2, l1.z, l2.z, b.z))
+}
+
+/// [`series`] for four arguments at once (the same operations, lane by lane).
+#[inline(always)]
+fn series_lanes(k: [f64; 4], c: &[f64; 16]) -> [f64; 4] {
+    c.iter().rev().fold([0.0; 4], |acc, &cn| std::array::from_fn(|i| acc[i] * -k[i] + cn))
 }
 
 /// g1(k) = ∫_0^1 e^{−ku} du = (1 − e^{−k})/k; its series Σ (−k)^n / (n! (n+1)) near 0.
