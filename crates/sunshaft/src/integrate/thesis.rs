@@ -23,9 +23,9 @@ pub fn eq_3_6(r1: f64, r2: f64, s1: f64, s2: f64, l1: Rgb, l2: Rgb, b: Rgb) -> R
     } else {
         (k.map(g1), k.map(g2))
     };
-    let ch = |i: usize, l1: f64, l2: f64, b: f64| {
-        (r2 - r1) * b * (-b * (r1 + s1)).exp() * (l1 * g1k[i] + (l2 - l1) * g2k[i])
-    };
+    // The attenuation to the entry, e^{−b(r1+s1)}, in f32 lanes (see `fastexp`: 3·10⁻⁷).
+    let att = super::fastexp::exp_rgb(-b * (r1 + s1));
+    let ch = |i: usize, l1: f64, l2: f64, b: f64| (r2 - r1) * b * att[i] * (l1 * g1k[i] + (l2 - l1) * g2k[i]);
     Rgb::new(ch(0, l1.x, l2.x, b.x), ch(1, l1.y, l2.y, b.y), ch(2, l1.z, l2.z, b.z))
 }
 
@@ -107,7 +107,8 @@ mod tests {
         ] {
             let want = printed(r1, r2, s1, s2, l1, l2, b);
             let got = eq_3_6(r1, r2, s1, s2, Rgb::splat(l1), Rgb::splat(l2), Rgb::splat(b)).x;
-            assert!((got / want - 1.0).abs() < 1e-12, "{got} vs {want}");
+            // The attenuation's fast exp is good to 3·10⁻⁷ + |b(r1+s1)|·6·10⁻⁸.
+            assert!((got / want - 1.0).abs() < 2e-6, "{got} vs {want}");
         }
     }
 
@@ -128,7 +129,7 @@ mod tests {
         let (r1, r2, s1, s2, b) = (2.0, 5.0, 4.0, 1.0, 0.05);
         let got = eq_3_6(r1, r2, s1, s2, Rgb::ONE, Rgb::splat(3.0), Rgb::splat(b)).x;
         let want = (r2 - r1) * b * (-b * (r1 + s1)).exp() * 2.0;
-        assert!((got - want).abs() < 1e-14 * want, "{got} vs {want}");
+        assert!((got - want).abs() < 1e-6 * want, "{got} vs {want}");
         // b → 0: no light scattered, no NaN.
         let zero = eq_3_6(r1, r2, s1, s2, Rgb::ONE, Rgb::ONE, Rgb::ZERO);
         assert_eq!(zero, Rgb::ZERO);
