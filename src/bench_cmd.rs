@@ -81,7 +81,11 @@ fn exponent(points: &[(f64, f64)]) -> f64 {
 pub fn run_bench(args: BenchArgs) -> Result<()> {
     let want = |p: &str| args.parts.iter().any(|q| q == p);
     let stride = args.stride.max(1);
-    println!("machine: {} threads", std::thread::available_parallelism().map_or(0, |n| n.get()));
+    println!(
+        "machine: {} threads; ray path compiled for {}",
+        std::thread::available_parallelism().map_or(0, |n| n.get()),
+        sunshaft::render::simd_path()
+    );
     if want("production") {
         let (w, h) = (1920 / stride, 1080 / stride);
         println!(

@@ -146,11 +146,13 @@ pub fn render_with_totals(
 }
 
 /// The pixels of one tile, row by row. The whole ray path (finder, sweep, integrals) is
-/// inlined here and compiled twice: for the baseline x86-64 and for AVX2 + FMA (4-wide f64
-/// lanes, fused multiply-adds), chosen at run time by the CPU's features (the
-/// `multiversion` crate does the detection and the dispatch), so one binary runs everywhere
-/// and uses the wide lanes where they exist.
-#[multiversion::multiversion(targets("x86_64+avx2+fma"))]
+/// inlined here (`#[inline(always)]` down the call tree) and compiled twice: for the
+/// baseline x86-64 (SSE2, 2-wide f64) and for AVX2 (4-wide f64 lanes, three-operand
+/// forms), chosen at run time by the CPU's features (the `multiversion` crate does the
+/// detection and the dispatch), so one binary runs everywhere and uses the wide lanes where
+/// they exist. Rust never fuses a·b + c on its own, so the images are the same bits on both
+/// paths; an AVX-512 clone measured no faster (±1%).
+#[multiversion::multiversion(targets("x86_64+avx2"))]
 fn render_tile(
     tracer: &mut Tracer,
     scene: &Scene,
@@ -164,6 +166,15 @@ fn render_tile(
             px.push(tracer.pixel(scene, offsets, i, j));
         }
     }
+}
+
+/// Which of [`render_tile`]'s versions this CPU runs (for the benchmarks' records).
+pub fn simd_path() -> &'static str {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        return "AVX2 (detected at run time)";
+    }
+    "the baseline target (no AVX2 detected)"
 }
 
 /// Average finder and crossing counts over every `stride`-th pixel centre (for benchmarks
