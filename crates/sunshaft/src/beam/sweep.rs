@@ -118,11 +118,27 @@ impl Sweep {
 /// ill-conditioned (see the module text): then the caller must use the events in r.
 #[inline(always)]
 pub fn pieces(beam: &Beam, ray: &Ray, sw: &Sweep, s_range: (f64, f64), out: &mut Vec<Piece>) -> bool {
+    pieces_on(beam, ray, sw, &edges(beam, sw, s_range), out)
+}
+
+/// The three edge functions on a range of s: their roots inside it and their signs at its
+/// start (the first, branch-free half of [`pieces`]; see [`edges`]).
+#[derive(Debug, Clone, Copy)]
+pub struct Edges {
+    s_lo: f64,
+    s_hi: f64,
+    /// Lane k < 3: u_k's sign at s_lo (lane 3 is padding).
+    sign: [bool; 4],
+    /// Lane k: u_k's roots inside (s_lo, s_hi), NaN where there is none.
+    roots: [[f64; 2]; 4],
+}
+
+/// The [`Edges`] of `sw` on `s_range` clamped to [0, s_max]. No data-dependent branch: a
+/// caller can compute them for many beams in a row and the CPU overlaps their square roots
+/// and divisions.
+#[inline(always)]
+pub fn edges(beam: &Beam, sw: &Sweep, s_range: (f64, f64)) -> Edges {
     let (s_lo, s_hi) = (s_range.0.max(0.0), s_range.1.min(beam.s_max));
-    if s_lo >= s_hi || s_lo.is_nan() || s_hi.is_nan() {
-        return true;
-    }
-    let s_max = beam.s_max;
     // Each u_k's roots inside (s_lo, s_hi), tagged with k and sorted (at most 6), and its
     // sign at s_lo. A root flips the sign (a double root, reported twice, flips it back).
     // The sign at s_lo follows from the roots themselves, not from an evaluation there
@@ -167,6 +183,17 @@ pub fn pieces(beam: &Beam, ray: &Ray, sw: &Sweep, s_range: (f64, f64), out: &mut
         let keep = |x: f64| if may_vanish && x > s_lo && x < s_hi { x } else { f64::NAN };
         roots[k] = [keep(pair[0]), keep(pair[1])];
     }
+    Edges { s_lo, s_hi, sign, roots }
+}
+
+/// The second half of [`pieces`]: the chords from the edge functions' roots.
+#[inline(always)]
+pub fn pieces_on(beam: &Beam, ray: &Ray, sw: &Sweep, e: &Edges, out: &mut Vec<Piece>) -> bool {
+    let Edges { s_lo, s_hi, mut sign, roots } = *e;
+    if s_lo >= s_hi || s_lo.is_nan() || s_hi.is_nan() {
+        return true;
+    }
+    let s_max = beam.s_max;
     // The cuts, and s_hi as a sentinel after the last (no edge function).
     let mut cuts = [(0.0f64, 0usize); 7];
     let mut n = 0;

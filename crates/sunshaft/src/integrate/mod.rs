@@ -10,7 +10,7 @@ pub mod thesis;
 
 use crate::beam::intersect::{Ray, Scratch, SideMethod, Span, spans};
 use crate::beam::optics::hg_phase;
-use crate::beam::sweep::{Piece, Sweep, Viewed, pieces};
+use crate::beam::sweep::{Piece, Sweep, Viewed, edges, pieces_on};
 use crate::beam::{Beam, Preimage};
 use crate::scene::{Model, Rgb};
 
@@ -93,19 +93,26 @@ pub fn trace_beam(
             Some(view) => Sweep::from_view(view, ray.dir),
             None => Sweep::new(beam, ray),
         };
+        let e = edges(beam, &sw, hint.s_range);
         ws.pieces.clear();
-        if pieces(beam, ray, &sw, hint.s_range, &mut ws.pieces) {
+        if pieces_on(beam, ray, &sw, &e, &mut ws.pieces) {
             for p in &ws.pieces {
-                let value = match medium.model {
-                    Model::Physical => sweep::physical_piece(beam, ray, medium, &sw, p),
-                    Model::Thesis => sweep::thesis_piece(beam, medium, p),
-                };
-                sink(Contribution { span: piece_span(p), value });
+                sink(swept_contribution(beam, ray, medium, &sw, p));
             }
             return;
         }
     }
     trace_beam_in_r(beam, ray, medium, method, hint.start_inside, ws, sink);
+}
+
+/// One swept piece's stretch and value.
+#[inline(always)]
+pub fn swept_contribution(beam: &Beam, ray: &Ray, medium: &Medium, sw: &Sweep, p: &Piece) -> Contribution {
+    let value = match medium.model {
+        Model::Physical => sweep::physical_piece(beam, ray, medium, sw, p),
+        Model::Thesis => sweep::thesis_piece(beam, medium, p),
+    };
+    Contribution { span: piece_span(p), value }
 }
 
 /// A swept piece as a stretch of the ray (one preimage, ends in increasing r).

@@ -3,7 +3,9 @@
 
 use crate::accel::Query;
 use crate::beam::intersect::Ray;
-use crate::integrate::{Contribution, Hint, Workspace, trace_beam};
+use crate::beam::intersect::SideMethod;
+use crate::beam::sweep::{Edges, Piece, Sweep, edges, pieces_on};
+use crate::integrate::{Contribution, Hint, Workspace, swept_contribution, trace_beam, trace_beam_in_r};
 use crate::output::Image;
 use crate::scene::{Rgb, Scene};
 use crate::{Error, Result};
@@ -18,6 +20,10 @@ pub const TILE: usize = 16;
 pub struct Tracer {
     query: Query,
     ws: Workspace,
+    /// Each candidate's sweep polynomials, edge roots and pieces (a range of `pieces`), for
+    /// the current ray.
+    swept: Vec<(Sweep, Edges, std::ops::Range<usize>)>,
+    pieces: Vec<Piece>,
     /// What the rays traced so far cost (for the benchmarks).
     pub totals: RayTotals,
 }
@@ -48,7 +54,9 @@ pub struct RayStats {
 }
 
 impl Tracer {
-    /// Every crossed beam stretch along `ray`, beam by beam in increasing beam index.
+    /// Every crossed beam stretch along `ray`, beam by beam in the finder's order (a beam's
+    /// stretches together; on camera rays, those of the rare beams traced by events in r
+    /// come first).
     #[inline(always)]
     pub fn trace(&mut self, scene: &Scene, ray: &Ray, mut sink: impl FnMut(u32, Contribution)) -> RayStats {
         let mut stats = RayStats::default();
@@ -56,11 +64,53 @@ impl Tracer {
         stats.beam_tests = cands.len() as u64;
         // The per-beam precomputation holds for rays from the camera.
         let from_camera = ray.origin == scene.camera.position;
+        let start_inside = |b: usize| scene.camera_inside.as_ref().map(|v| v[b]).filter(|_| from_camera);
+        if from_camera && scene.method == SideMethod::Exact && scene.views.len() == scene.beams.len() {
+            // In three passes, each with few data-dependent branches so that the CPU
+            // overlaps the square roots and divisions of many beams: every candidate's
+            // edge roots, then the pieces of its chords (beams whose sweep is
+            // ill-conditioned are traced by events in r at once), then the integrals.
+            self.swept.clear();
+            for c in cands {
+                let b = c.beam as usize;
+                let sw = Sweep::from_view(&scene.views[b], ray.dir);
+                self.swept.push((sw, edges(&scene.beams[b], &sw, (c.s_lo, c.s_hi)), 0..0));
+            }
+            self.pieces.clear();
+            for (c, (sw, e, range)) in cands.iter().zip(&mut self.swept) {
+                let b = c.beam as usize;
+                let start = self.pieces.len();
+                if pieces_on(&scene.beams[b], ray, sw, e, &mut self.pieces) {
+                    *range = start..self.pieces.len();
+                } else {
+                    trace_beam_in_r(
+                        &scene.beams[b],
+                        ray,
+                        &scene.medium,
+                        SideMethod::Exact,
+                        start_inside(b),
+                        &mut self.ws,
+                        |contribution| {
+                            stats.crossings += 1;
+                            sink(c.beam, contribution)
+                        },
+                    );
+                }
+            }
+            for (c, (sw, _, range)) in cands.iter().zip(&self.swept) {
+                let beam = &scene.beams[c.beam as usize];
+                for p in &self.pieces[range.clone()] {
+                    stats.crossings += 1;
+                    sink(c.beam, swept_contribution(beam, ray, &scene.medium, sw, p));
+                }
+            }
+            return stats;
+        }
         for c in cands {
             let b = c.beam as usize;
             let hint = Hint {
                 view: scene.views.get(b).filter(|_| from_camera),
-                start_inside: scene.camera_inside.as_ref().map(|v| v[b]).filter(|_| from_camera),
+                start_inside: start_inside(b),
                 s_range: (c.s_lo, c.s_hi),
             };
             trace_beam(&scene.beams[b], ray, &scene.medium, scene.method, &hint, &mut self.ws, |contribution| {
