@@ -3,7 +3,7 @@
 //! (BENCHMARKS.md).
 
 use divan::{Bencher, black_box};
-use sunshaft::render::{Tracer, render};
+use sunshaft::render::render;
 use sunshaft::scene::{Scene, file};
 use sunshaft::surface::ocean::{self, OceanDesc};
 
@@ -44,19 +44,12 @@ fn prepare_131k(bencher: Bencher) {
     bencher.bench(|| Scene::prepare(desc.clone(), &mesh).unwrap());
 }
 
-/// 1,000 view rays of the production frame (physical model), one thread.
+/// 1,000 view rays of the production frame (physical model), one thread, through the
+/// renderer's tile loop (so on the SIMD version of the ray path that the CPU runs).
 #[divan::bench(sample_count = 5)]
 fn rays_131k(bencher: Bencher) {
     let scene = Scene::load(file::default_scene(&production(40, 25, 256)).unwrap()).unwrap();
-    let offsets = scene.camera.offsets();
-    bencher.bench_local(|| {
-        let mut tracer = Tracer::default();
-        for j in 0..25 {
-            for i in 0..40 {
-                black_box(tracer.pixel(&scene, &offsets, i, j));
-            }
-        }
-    });
+    bencher.bench_local(|| black_box(render(&scene, 1, &|_, _| {}).unwrap()));
 }
 
 /// A reduced frame (8,192 triangles, 160×90), all threads.
