@@ -124,3 +124,58 @@ fn folds_make_no_fireflies() {
     let v = tracer.pixel(&scene, &offsets, 359, 122).y;
     assert!(v < 4.0 * around[4], "pixel (359, 122) = {v}, its neighbours' median {}", around[4]);
 }
+
+/// The renderer traces camera rays in three passes over all candidate beams at once (edge
+/// roots, then pieces, then integrals); tracing each beam on its own with `trace_beam`
+/// must give the same stretches with the same values, beam by beam.
+#[test]
+fn three_passes_equal_one_beam_at_a_time() {
+    use sunshaft::accel::Query;
+    use sunshaft::integrate::{Hint, Workspace, trace_beam};
+    for model in ["physical", "thesis"] {
+        let m = format!("water.model={model}");
+        let scene = Scene::load(desc(&[
+            "camera.width=24",
+            "camera.height=14",
+            "surface.waves.resolution=24",
+            "surface.waves.size=16",
+            "surface.waves.wavelength=2.0",
+            "surface.waves.amplitude=0.08",
+            "camera.position=[0, -4, 3]",
+            "camera.look_at=[0, 1, -3]",
+            &m,
+        ]))
+        .expect("valid scene");
+        let mut tracer = sunshaft::render::Tracer::default();
+        let (mut query, mut ws) = (Query::default(), Workspace::default());
+        let mut crossings = 0;
+        for j in 0..14 {
+            for i in 0..24 {
+                let ray = scene.ray(scene.camera.direction(i, j, 0.5, 0.5));
+                let mut passes = Vec::new();
+                tracer.trace(&scene, &ray, |b, c| passes.push((b, c)));
+                let mut one_by_one = Vec::new();
+                for c in scene.accel.candidates(&ray, &mut query).to_vec() {
+                    let b = c.beam as usize;
+                    let hint = Hint {
+                        view: Some(&scene.views[b]),
+                        start_inside: scene.camera_inside.as_ref().map(|v| v[b]),
+                        s_range: (c.s_lo, c.s_hi),
+                    };
+                    trace_beam(&scene.beams[b], &ray, &scene.medium, scene.method, &hint, &mut ws, |x| {
+                        one_by_one.push((c.beam, x))
+                    });
+                }
+                // The same multiset (the passes put beams traced by events in r first).
+                let key = |v: &mut Vec<(u32, sunshaft::integrate::Contribution)>| {
+                    v.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.span.a.total_cmp(&b.1.span.a)))
+                };
+                key(&mut passes);
+                key(&mut one_by_one);
+                assert_eq!(passes, one_by_one, "{model}: pixel ({i}, {j})");
+                crossings += passes.len();
+            }
+        }
+        assert!(crossings > 1000, "{model}: only {crossings} crossings");
+    }
+}
