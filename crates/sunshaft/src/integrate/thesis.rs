@@ -21,7 +21,8 @@ pub fn eq_3_6(r1: f64, r2: f64, s1: f64, s2: f64, l1: Rgb, l2: Rgb, b: Rgb) -> R
     let (g1k, g2k) = if k.iter().all(|k| k.abs() < 0.5) {
         (series_lanes(k, &SERIES_G1), series_lanes(k, &SERIES_G2))
     } else {
-        (k.map(g1), k.map(g2))
+        // By hand, not `map`: an outlined `map` would leave the SIMD clone of the ray path.
+        ([g1(k[0]), g1(k[1]), g1(k[2]), 0.0], [g2(k[0]), g2(k[1]), g2(k[2]), 0.0])
     };
     // The attenuation to the entry, e^{−b(r1+s1)}, in f32 lanes (see `fastexp`: 3·10⁻⁷).
     let att = super::fastexp::exp_rgb(-b * (r1 + s1));
@@ -36,17 +37,20 @@ fn series_lanes(k: [f64; 4], c: &[f64; 16]) -> [f64; 4] {
 }
 
 /// g1(k) = ∫_0^1 e^{−ku} du = (1 − e^{−k})/k; its series Σ (−k)^n / (n! (n+1)) near 0.
+#[inline(always)]
 pub fn g1(k: f64) -> f64 {
     if k.abs() < 0.5 { series(k, 1.0) } else { -(-k).exp_m1() / k }
 }
 
 /// g2(k) = ∫_0^1 u e^{−ku} du = (1 − e^{−k}(1 + k))/k²; its series Σ (−k)^n / (n! (n+2)).
+#[inline(always)]
 pub fn g2(k: f64) -> f64 {
     if k.abs() < 0.5 { series(k, 2.0) } else { (-(-k).exp_m1() - k * (-k).exp()) / (k * k) }
 }
 
 /// Σ_{n<16} (−k)^n / (n! (n + shift)) by Horner's rule on precomputed coefficients (no
 /// division per term): |k| < 0.5 makes the tail < 1e-17.
+#[inline(always)]
 fn series(k: f64, shift: f64) -> f64 {
     let c = if shift == 1.0 { &SERIES_G1 } else { &SERIES_G2 };
     c.iter().rev().fold(0.0, |acc, &cn| acc * -k + cn)
