@@ -1,5 +1,9 @@
 //! Rendering: tiles of pixels in parallel (rayon), each pixel the average of its samples,
 //! each sample the sum over the beams its ray crosses.
+//!
+//! A camera ray goes through three passes over its candidate beams ([`Tracer::trace`]:
+//! edge roots, pieces, integrals), and the whole ray path is compiled for the baseline
+//! x86-64 and for AVX2, chosen at run time ([`render_tile`], [`simd_path`]).
 
 use crate::accel::Query;
 use crate::beam::intersect::Ray;
