@@ -3,7 +3,7 @@
 //!
 //! A camera ray goes through three passes over its candidate beams ([`Tracer::trace`]:
 //! edge roots, pieces, integrals), and the whole ray path is compiled for the baseline
-//! x86-64 and for AVX2, chosen at run time ([`render_tile`], [`simd_path`]).
+//! x86-64 and for AVX2, chosen at run time (`render_tile`, [`simd_path`]).
 
 use crate::accel::Query;
 use crate::beam::intersect::Ray;
@@ -222,7 +222,7 @@ fn render_tile(
     }
 }
 
-/// Which of [`render_tile`]'s versions this CPU runs (for the benchmarks' records).
+/// Which of `render_tile`'s versions this CPU runs (for the benchmarks' records).
 pub fn simd_path() -> &'static str {
     #[cfg(target_arch = "x86_64")]
     if std::is_x86_feature_detected!("avx2") {
