@@ -9,7 +9,8 @@ use sunshaft::output::Image;
 use sunshaft::render::render;
 use sunshaft::scene::Scene;
 
-fn wavy(overrides: &[&str]) -> Image {
+/// The small wavy scene of these tests, with `overrides` applied after its own keys.
+fn wavy_scene(overrides: &[&str]) -> Scene {
     let mut o = vec![
         "camera.width=48",
         "camera.height=27",
@@ -21,8 +22,11 @@ fn wavy(overrides: &[&str]) -> Image {
         "camera.look_at=[0, 1, -3]",
     ];
     o.extend_from_slice(overrides);
-    let scene = Scene::load(desc(&o)).expect("valid scene");
-    render(&scene, 0, &|_, _| {}).expect("renders")
+    Scene::load(desc(&o)).expect("valid scene")
+}
+
+fn wavy(overrides: &[&str]) -> Image {
+    render(&wavy_scene(overrides), 0, &|_, _| {}).expect("renders")
 }
 
 /// Largest per-channel difference relative to the image's brightest value, and the
@@ -134,18 +138,8 @@ fn three_passes_equal_one_beam_at_a_time() {
     use sunshaft::integrate::{Hint, Workspace, trace_beam};
     for model in ["physical", "thesis"] {
         let m = format!("water.model={model}");
-        let scene = Scene::load(desc(&[
-            "camera.width=24",
-            "camera.height=14",
-            "surface.waves.resolution=24",
-            "surface.waves.size=16",
-            "surface.waves.wavelength=2.0",
-            "surface.waves.amplitude=0.08",
-            "camera.position=[0, -4, 3]",
-            "camera.look_at=[0, 1, -3]",
-            &m,
-        ]))
-        .expect("valid scene");
+        let scene = wavy_scene(&["camera.width=24", "camera.height=14", &m]);
+        assert_eq!((scene.camera.width, scene.camera.height), (24, 14), "the overrides apply");
         let mut tracer = sunshaft::render::Tracer::default();
         let (mut query, mut ws) = (Query::default(), Workspace::default());
         let mut crossings = 0;
