@@ -13,6 +13,8 @@ pub mod integrate;
 pub mod output;
 pub mod render;
 pub mod scene;
+#[cfg(target_arch = "x86_64")]
+pub mod simd;
 pub mod surface;
 
 pub use error::{Error, Result};

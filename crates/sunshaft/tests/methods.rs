@@ -173,3 +173,50 @@ fn three_passes_equal_one_beam_at_a_time() {
         assert!(crossings > 1000, "{model}: only {crossings} crossings");
     }
 }
+
+/// The renderer traces camera rays four at a time (2×2 pixels) in SIMD lanes, handing the
+/// uncommon cases to the scalar path: each ray must get the same stretches with the same
+/// values (bit for bit) as when it is traced alone, in both models, for full and partial
+/// packets; and the kernel must settle most of them itself.
+#[test]
+fn packets_equal_one_ray_at_a_time() {
+    use sunshaft::integrate::Contribution;
+    for model in ["physical", "thesis"] {
+        let m = format!("water.model={model}");
+        let scene = wavy_scene(&["camera.width=24", "camera.height=14", &m]);
+        if !sunshaft::render::packets_apply(&scene) {
+            eprintln!("no AVX2 here: the packets are not used");
+            return;
+        }
+        let mut tracer = sunshaft::render::Tracer::default();
+        let (mut tests, mut handed, mut crossings) = (0, 0, 0);
+        for j in (0..14).step_by(2) {
+            for i in (0..24).step_by(2) {
+                let at = [(i, j), (i + 1, j), (i, j + 1), (i + 1, j + 1)];
+                let rays = at.map(|(a, b)| scene.ray(scene.camera.direction(a, b, 0.5, 0.5)));
+                // The last blocks in a row as partial packets of 3, 2, 1 rays.
+                let n = if i >= 18 { 4 - (i - 16) / 2 } else { 4 };
+                let mut lanes: Vec<Vec<(u32, Contribution)>> = vec![Vec::new(); 4];
+                let stats = tracer.trace4(&scene, &rays, n, |lane, b, c| lanes[lane].push((b, c)));
+                for lane in 0..4 {
+                    let mut alone = Vec::new();
+                    if lane < n {
+                        tracer.trace(&scene, &rays[lane], |b, c| alone.push((b, c)));
+                    }
+                    let key = |v: &mut Vec<(u32, Contribution)>| {
+                        v.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.span.a.total_cmp(&b.1.span.a)))
+                    };
+                    key(&mut lanes[lane]);
+                    key(&mut alone);
+                    assert_eq!(lanes[lane], alone, "{model}: pixel {:?} (packet of {n})", at[lane]);
+                    crossings += alone.len();
+                    tests += stats[lane].beam_tests;
+                    handed += stats[lane].handed_over;
+                }
+            }
+        }
+        assert!(crossings > 1000, "{model}: only {crossings} crossings");
+        assert!(handed * 5 < tests, "{model}: {handed} of {tests} beam tests handed over");
+        eprintln!("{model}: {crossings} crossings, {handed} of {tests} beam tests handed over");
+    }
+}

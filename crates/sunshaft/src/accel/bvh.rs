@@ -218,6 +218,89 @@ impl Bvh {
     }
 }
 
+impl Bvh {
+    /// [`Bvh::traverse`] for the first `n` (1 to 4) of four rays from one origin (a camera's)
+    /// at once: `hit(lanes, beam, s0, s1)` for every segment box that some of them pass
+    /// through, `lanes` the bits of those rays. Each ray's hits are exactly those
+    /// [`Bvh::traverse`] gives it (the same f32 test at the boxes); the nodes are opened for
+    /// the four together, by a test that cannot miss a node any of them would open: on each
+    /// axis the slab distances of all four lie between those of the smallest and the
+    /// largest inverse direction (rounding is monotone). Rays from different origins go
+    /// one by one.
+    #[inline(always)]
+    pub fn traverse4(&self, rays: &[Ray; 4], n: usize, mut hit: impl FnMut(u32, u32, f32, f32)) {
+        if self.prims.is_empty() || n == 0 {
+            return;
+        }
+        if rays[1..n].iter().any(|r| r.origin != rays[0].origin) {
+            for (lane, ray) in rays[..n].iter().enumerate() {
+                self.traverse(ray, |beam, s0, s1| hit(1 << lane, beam, s0, s1));
+            }
+            return;
+        }
+        let active = (1u32 << n) - 1;
+        let o = shear_point(rays[0].origin, self.shear).as_vec3a();
+        let inv: [Vec3; 4] =
+            std::array::from_fn(|k| Vec3::ONE / shear_point(rays[k.min(n - 1)].dir, self.shear).as_vec3a());
+        let range = |r: &Ray| ((r.r_min as f32) * 0.999 - 1e-3, (r.r_max as f32) * 1.001 + 1e-3);
+        let t: [(f32, f32); 4] = std::array::from_fn(|k| range(&rays[k.min(n - 1)]));
+        // Lanes = rays, for the boxes of the leaves.
+        let lanes = |f: &dyn Fn(usize) -> f32| Vec4::new(f(0), f(1), f(2), f(3));
+        let (ix, iy, iz) = (lanes(&|k| inv[k].x), lanes(&|k| inv[k].y), lanes(&|k| inv[k].z));
+        let (t0, t1) = (lanes(&|k| t[k].0), lanes(&|k| t[k].1));
+        // Lanes = children, for the nodes: per axis the least and largest inverse direction.
+        let least = |f: &dyn Fn(usize) -> f32| Vec4::splat(f(0).min(f(1)).min(f(2)).min(f(3)));
+        let most = |f: &dyn Fn(usize) -> f32| Vec4::splat(f(0).max(f(1)).max(f(2)).max(f(3)));
+        let lo_inv = [least(&|k| inv[k].x), least(&|k| inv[k].y), least(&|k| inv[k].z)];
+        let hi_inv = [most(&|k| inv[k].x), most(&|k| inv[k].y), most(&|k| inv[k].z)];
+        let (t0_all, t1_all) = (least(&|k| t[k].0), most(&|k| t[k].1));
+        let origin = [Vec4::splat(o.x), Vec4::splat(o.y), Vec4::splat(o.z)];
+        let mut stack = [0u32; 256];
+        let mut sp = 1;
+        while sp > 0 {
+            sp -= 1;
+            let node = &self.nodes[stack[sp] as usize];
+            let (mut near, mut far) = (t0_all, t1_all);
+            for axis in 0..3 {
+                let (a, c) = (node.lo[axis] - origin[axis], node.hi[axis] - origin[axis]);
+                let (a0, a1, c0, c1) = (a * lo_inv[axis], a * hi_inv[axis], c * lo_inv[axis], c * hi_inv[axis]);
+                // A NaN (0·∞: a ray in a face plane) leaves the bound as it was (maxps and
+                // minps return their second operand then): no node is lost to it.
+                near = a0.min(a1).min(c0.min(c1)).max(near);
+                far = a0.max(a1).max(c0.max(c1)).min(far);
+            }
+            let mask = near.cmple(far).bitmask();
+            for lane in 0..4 {
+                let count = node.count[lane];
+                if mask & (1 << lane) == 0 || count == EMPTY_LANE {
+                    continue;
+                }
+                if count > 0 {
+                    let first = node.child[lane] as usize;
+                    for p in &self.prims[first..first + count as usize] {
+                        // `slab` for the four rays: the same operations, lane = ray.
+                        let (b, o) = (&p.bounds, o);
+                        let axis = |lo: f32, hi: f32, o: f32, i: Vec4| {
+                            let (a, c) = (Vec4::splat(lo - o) * i, Vec4::splat(hi - o) * i);
+                            (a.min(c).max(t0), a.max(c).min(t1))
+                        };
+                        let (nx, fx) = axis(b.lo.x, b.hi.x, o.x, ix);
+                        let (ny, fy) = axis(b.lo.y, b.hi.y, o.y, iy);
+                        let (nz, fz) = axis(b.lo.z, b.hi.z, o.z, iz);
+                        let rays_in = nx.max(ny).max(nz).cmple(fx.min(fy).min(fz)).bitmask() & active;
+                        if rays_in != 0 {
+                            hit(rays_in, p.beam, p.s0, p.s1);
+                        }
+                    }
+                } else if sp < stack.len() {
+                    stack[sp] = node.child[lane];
+                    sp += 1;
+                }
+            }
+        }
+    }
+}
+
 /// Collapses the binary hierarchy (root first, as [`build_rec`] returns it) into 4-wide
 /// nodes: each takes up to four descendants, opening the largest interior one first.
 fn collapse(bin: &[Node]) -> Vec<Node4> {

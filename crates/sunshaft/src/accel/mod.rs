@@ -7,7 +7,7 @@ use crate::beam::Beam;
 use crate::beam::intersect::Ray;
 use crate::scene::Accel as AccelKind;
 pub use bvh::Bvh;
-use glam::DVec3;
+use glam::{BVec4A, DVec3, Vec4};
 
 /// The beam finder of a prepared scene.
 #[derive(Debug)]
@@ -25,7 +25,19 @@ pub struct Candidate {
     pub s_hi: f64,
 }
 
-/// Per-thread query state: the beams found so far for the current ray.
+/// A beam that some of four rays may cross: for each ray (lane), the range of s in which
+/// it may (lo > hi for a ray that does not meet it).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Candidate4 {
+    pub beam: u32,
+    /// The lanes (bits) whose ray may cross it.
+    pub lanes: u32,
+    /// Per lane, the range of s (f32, as the hierarchy keeps it).
+    pub s_lo: Vec4,
+    pub s_hi: Vec4,
+}
+
+/// Per-thread query state: the beams found so far for the current ray (or rays).
 #[derive(Debug, Default)]
 pub struct Query {
     /// Per beam: the ray that last found it, and where in `hits` it is.
@@ -33,6 +45,25 @@ pub struct Query {
     slot: Vec<u32>,
     ray_id: u32,
     hits: Vec<Candidate>,
+    hits4: Vec<Candidate4>,
+}
+
+impl Query {
+    /// A fresh stamp for a new query over `beams` beams.
+    #[inline(always)]
+    fn next_id(&mut self, beams: usize) -> u32 {
+        if self.stamp.len() != beams {
+            self.stamp = vec![u32::MAX; beams];
+            self.slot = vec![0; beams];
+            self.ray_id = 0;
+        }
+        self.ray_id = self.ray_id.wrapping_add(1);
+        if self.ray_id == u32::MAX {
+            self.stamp.fill(u32::MAX);
+            self.ray_id = 0;
+        }
+        self.ray_id
+    }
 }
 
 impl Accel {
@@ -55,17 +86,8 @@ impl Accel {
                 q.hits.extend((0..*n as u32).map(|beam| Candidate { beam, s_lo: 0.0, s_hi: f64::INFINITY }))
             }
             Accel::Bvh(bvh) => {
-                if q.stamp.len() != bvh.beam_count() {
-                    q.stamp = vec![u32::MAX; bvh.beam_count()];
-                    q.slot = vec![0; bvh.beam_count()];
-                    q.ray_id = 0;
-                }
-                q.ray_id = q.ray_id.wrapping_add(1);
-                if q.ray_id == u32::MAX {
-                    q.stamp.fill(u32::MAX);
-                    q.ray_id = 0;
-                }
-                let (stamp, slot, id, hits) = (&mut q.stamp, &mut q.slot, q.ray_id, &mut q.hits);
+                let id = q.next_id(bvh.beam_count());
+                let (stamp, slot, hits) = (&mut q.stamp, &mut q.slot, &mut q.hits);
                 bvh.traverse(ray, |beam, s0, s1| {
                     let b = beam as usize;
                     if stamp[b] != id {
@@ -81,5 +103,42 @@ impl Accel {
             }
         }
         &q.hits
+    }
+
+    /// The beams that the first `n` (1 to 4) of `rays` may cross, without repeats: the union
+    /// of [`Accel::candidates`] of each, with each ray's own s-range in its lane.
+    #[inline(always)]
+    pub fn candidates4<'q>(&self, rays: &[Ray; 4], n: usize, q: &'q mut Query) -> &'q [Candidate4] {
+        q.hits4.clear();
+        let lanes = (1u32 << n) - 1;
+        let on = |bits: u32| BVec4A::new(bits & 1 != 0, bits & 2 != 0, bits & 4 != 0, bits & 8 != 0);
+        let (inf, ninf) = (Vec4::INFINITY, Vec4::NEG_INFINITY);
+        match self {
+            Accel::None(count) => {
+                let (s_lo, s_hi) = (Vec4::select(on(lanes), Vec4::ZERO, inf), Vec4::select(on(lanes), inf, ninf));
+                q.hits4.extend((0..*count as u32).map(|beam| Candidate4 { beam, lanes, s_lo, s_hi }))
+            }
+            Accel::Bvh(bvh) => {
+                let id = q.next_id(bvh.beam_count());
+                let (stamp, slot, hits) = (&mut q.stamp, &mut q.slot, &mut q.hits4);
+                bvh.traverse4(rays, n, |mask, beam, s0, s1| {
+                    let b = beam as usize;
+                    let m = on(mask);
+                    if stamp[b] != id {
+                        stamp[b] = id;
+                        slot[b] = hits.len() as u32;
+                        let (s_lo, s_hi) =
+                            (Vec4::select(m, Vec4::splat(s0), inf), Vec4::select(m, Vec4::splat(s1), ninf));
+                        hits.push(Candidate4 { beam, lanes: mask, s_lo, s_hi });
+                    } else {
+                        let c = &mut hits[slot[b] as usize];
+                        c.lanes |= mask;
+                        c.s_lo = Vec4::select(m, c.s_lo.min(Vec4::splat(s0)), c.s_lo);
+                        c.s_hi = Vec4::select(m, c.s_hi.max(Vec4::splat(s1)), c.s_hi);
+                    }
+                });
+            }
+        }
+        &q.hits4
     }
 }

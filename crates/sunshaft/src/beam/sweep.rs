@@ -70,6 +70,18 @@ impl Viewed {
         let component = |c: usize| std::array::from_fn(|i| m[i / 3][i % 3][c]);
         Viewed { m: [component(0), component(1), component(2)], h: beam.cubic(origin) }
     }
+
+    /// The x, y and z components of the `M[k][m]`, at index 3k + m.
+    #[inline]
+    pub fn components(&self) -> (&[f64; 9], &[f64; 9], &[f64; 9]) {
+        (&self.m[0], &self.m[1], &self.m[2])
+    }
+
+    /// H(s), the beam cubic at the origin.
+    #[inline]
+    pub fn h(&self) -> [f64; 4] {
+        self.h
+    }
 }
 
 impl Sweep {

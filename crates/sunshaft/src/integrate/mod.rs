@@ -116,7 +116,7 @@ pub fn swept_contribution(beam: &Beam, ray: &Ray, medium: &Medium, sw: &Sweep, p
 }
 
 /// A swept piece as a stretch of the ray (one preimage, ends in increasing r).
-fn piece_span(p: &Piece) -> Span {
+pub fn piece_span(p: &Piece) -> Span {
     let forward = p.r0 <= p.r1;
     let (a, b, fold_a, fold_b) = if forward { (p.r0, p.r1, p.fold0, p.fold1) } else { (p.r1, p.r0, p.fold1, p.fold0) };
     Span { a, b, fold_a, fold_b, count: 1, s_mid: 0.5 * (p.s0 + p.s1), enter: None, leave: None }

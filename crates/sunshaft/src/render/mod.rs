@@ -5,13 +5,17 @@
 //! edge roots, pieces, integrals), and the whole ray path is compiled for the baseline
 //! x86-64 and for AVX2, chosen at run time (`render_tile`, [`simd_path`]).
 
+#[cfg(target_arch = "x86_64")]
+pub mod packet;
+
 use crate::accel::Query;
 use crate::beam::intersect::Ray;
 use crate::beam::intersect::SideMethod;
 use crate::beam::sweep::{Edges, Piece, Sweep, edges, pieces_on};
-use crate::integrate::{Contribution, Hint, Workspace, swept_contribution, trace_beam, trace_beam_in_r};
+use crate::integrate::sweep::thesis_piece;
+use crate::integrate::{Contribution, Hint, Workspace, piece_span, swept_contribution, trace_beam, trace_beam_in_r};
 use crate::output::Image;
-use crate::scene::{Rgb, Scene};
+use crate::scene::{Model, Rgb, Scene};
 use crate::{Error, Result};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -38,6 +42,8 @@ pub struct RayTotals {
     pub rays: u64,
     pub beam_tests: u64,
     pub crossings: u64,
+    /// Beam tests that the four-ray kernel left to the scalar path.
+    pub handed_over: u64,
 }
 
 impl RayTotals {
@@ -45,6 +51,12 @@ impl RayTotals {
         self.rays += o.rays;
         self.beam_tests += o.beam_tests;
         self.crossings += o.crossings;
+        self.handed_over += o.handed_over;
+    }
+
+    /// One ray's counts.
+    fn ray(s: &RayStats) -> RayTotals {
+        RayTotals { rays: 1, beam_tests: s.beam_tests, crossings: s.crossings, handed_over: s.handed_over }
     }
 }
 
@@ -55,6 +67,8 @@ pub struct RayStats {
     pub beam_tests: u64,
     /// Crossed stretches found.
     pub crossings: u64,
+    /// Beams that [`Tracer::trace4`]'s kernel left to the scalar path.
+    pub handed_over: u64,
 }
 
 impl Tracer {
@@ -125,12 +139,97 @@ impl Tracer {
         stats
     }
 
+    /// [`Tracer::trace`] for the first `n` (1 to 4) of four camera rays at once, with
+    /// `sink(lane, beam, stretch)`: the union of their candidate beams, each against all
+    /// four rays in the AVX2 kernel [`packet::beam4`]; the lanes it leaves to the scalar path
+    /// go through [`trace_beam`]. Stretches and values are those of [`Tracer::trace`] (the
+    /// same bits), in another order. Needs exact side crossings and the per-beam views of a
+    /// prepared scene ([`packets_apply`]); otherwise, or without AVX2, ray by ray.
+    #[inline(always)]
+    pub fn trace4(
+        &mut self,
+        scene: &Scene,
+        rays: &[Ray; 4],
+        n: usize,
+        mut sink: impl FnMut(usize, u32, Contribution),
+    ) -> [RayStats; 4] {
+        #[cfg(target_arch = "x86_64")]
+        if packets_apply(scene) {
+            return self.trace4_packets(scene, rays, n, sink);
+        }
+        let mut stats = [RayStats::default(); 4];
+        for lane in 0..n {
+            stats[lane] = self.trace(scene, &rays[lane], |beam, c| sink(lane, beam, c));
+        }
+        stats
+    }
+
+    /// [`Tracer::trace4`] where [`packets_apply`].
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn trace4_packets(
+        &mut self,
+        scene: &Scene,
+        rays: &[Ray; 4],
+        n: usize,
+        mut sink: impl FnMut(usize, u32, Contribution),
+    ) -> [RayStats; 4] {
+        let mut stats = [RayStats::default(); 4];
+        let physical = scene.medium.model == Model::Physical;
+        let start_inside = |b: usize| scene.camera_inside.as_ref().map(|v| v[b]);
+        // SAFETY: `packets_apply` checked that this CPU has AVX2, which `Rays4::new` and
+        // `beam4` are compiled for.
+        let lanes = unsafe { packet::Rays4::new(rays) };
+        let cands = scene.accel.candidates4(rays, n, &mut self.query);
+        for c in cands {
+            let b = c.beam as usize;
+            let beam = &scene.beams[b];
+            // SAFETY: as above.
+            let out =
+                unsafe { packet::beam4(beam, &scene.views[b], &lanes, (c.s_lo, c.s_hi), &scene.medium, physical) };
+            for (lane, st) in stats.iter_mut().enumerate() {
+                st.beam_tests += u64::from(c.lanes >> lane & 1);
+            }
+            let mut bits = out.pieces;
+            while bits != 0 {
+                let lane = bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                let (s0, s1, r0, r1) = (out.s0[lane], out.s1[lane], out.r0[lane], out.r1[lane]);
+                let p = Piece { s0, s1, r0, r1, fold0: false, fold1: false };
+                let value = if physical {
+                    Rgb::new(out.value[0][lane], out.value[1][lane], out.value[2][lane])
+                } else {
+                    thesis_piece(beam, &scene.medium, &p)
+                };
+                stats[lane].crossings += 1;
+                sink(lane, c.beam, Contribution { span: piece_span(&p), value });
+            }
+            let mut bits = out.slow;
+            while bits != 0 {
+                stats[bits.trailing_zeros() as usize].handed_over += 1;
+                let lane = bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                let hint = Hint {
+                    view: Some(&scene.views[b]),
+                    start_inside: start_inside(b),
+                    s_range: (c.s_lo[lane] as f64, c.s_hi[lane] as f64),
+                };
+                let crossings = &mut stats[lane].crossings;
+                trace_beam(beam, &rays[lane], &scene.medium, SideMethod::Exact, &hint, &mut self.ws, |contribution| {
+                    *crossings += 1;
+                    sink(lane, c.beam, contribution)
+                });
+            }
+        }
+        stats
+    }
+
     /// The radiance along `ray`: the sum over all crossed stretches.
     #[inline(always)]
     pub fn radiance(&mut self, scene: &Scene, ray: &Ray) -> Rgb {
         let mut sum = Rgb::ZERO;
         let s = self.trace(scene, ray, |_, c| sum += c.value);
-        self.totals.add(&RayTotals { rays: 1, beam_tests: s.beam_tests, crossings: s.crossings });
+        self.totals.add(&RayTotals::ray(&s));
         sum
     }
 
@@ -215,11 +314,62 @@ fn render_tile(
     (y0, y1): (usize, usize),
     px: &mut Vec<Rgb>,
 ) {
-    for j in y0..y1 {
-        for i in x0..x1 {
-            px.push(tracer.pixel(scene, offsets, i, j));
+    if !packets_apply(scene) {
+        for j in y0..y1 {
+            for i in x0..x1 {
+                px.push(tracer.pixel(scene, offsets, i, j));
+            }
         }
+        return;
     }
+    // Blocks of 2×2 pixels, one ray each per sample (fewer at the tile's edges).
+    let tw = x1 - x0;
+    px.clear();
+    px.resize(tw * (y1 - y0), Rgb::ZERO);
+    let mut j = y0;
+    while j < y1 {
+        let mut i = x0;
+        while i < x1 {
+            let mut at = [(i, j); 4];
+            let mut n = 0;
+            for (a, b) in [(i, j), (i + 1, j), (i, j + 1), (i + 1, j + 1)] {
+                if a < x1 && b < y1 {
+                    at[n] = (a, b);
+                    n += 1;
+                }
+            }
+            let mut sum = [Rgb::ZERO; 4];
+            for &(da, db) in offsets {
+                let mut rays = [scene.ray(scene.camera.direction(at[0].0, at[0].1, da, db)); 4];
+                for k in 1..n {
+                    rays[k] = scene.ray(scene.camera.direction(at[k].0, at[k].1, da, db));
+                }
+                let mut sample = [Rgb::ZERO; 4];
+                let stats = tracer.trace4(scene, &rays, n, |lane, _, c| sample[lane] += c.value);
+                for k in 0..n {
+                    sum[k] += sample[k];
+                    tracer.totals.add(&RayTotals::ray(&stats[k]));
+                }
+            }
+            for k in 0..n {
+                px[(at[k].1 - y0) * tw + at[k].0 - x0] = sum[k] / offsets.len() as f64;
+            }
+            i += 2;
+        }
+        j += 2;
+    }
+}
+
+/// Whether [`Tracer::trace4`] runs four rays at once for this scene on this CPU: with exact
+/// side crossings, the per-beam views from the camera, and AVX2.
+#[inline(always)]
+pub fn packets_apply(scene: &Scene) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        return scene.method == SideMethod::Exact && scene.views.len() == scene.beams.len();
+    }
+    let _ = scene;
+    false
 }
 
 /// Which of `render_tile`'s versions this CPU runs (for the benchmarks' records).

@@ -1,0 +1,278 @@
+//! Four camera rays against one beam at once, in AVX2 lanes (lane = ray).
+//!
+//! Neighbouring pixels' rays cross nearly the same beams, and the same way: entering and
+//! leaving through the same sides, with one chord each. So the renderer traces pixels four
+//! at a time ([`super::Tracer::trace4`]): the union of the four rays' candidate beams, and
+//! for each beam this kernel, which does for all four rays what the scalar path
+//! ([`crate::beam::sweep::pieces`], [`crate::integrate::swept_contribution`]) does for one,
+//! with the beam's data broadcast to every lane, and no branch on the data.
+//!
+//! The kernel settles the common case: in its s-range each edge function u_k has at most
+//! one root, no two of the roots and range ends lie within the sliver tolerance, the rays
+//! are in the beam on one s-interval, the sweep is well conditioned there, the interval
+//! misses the fold band, the chord lies inside the ray's range, and (physical model)
+//! Simpson's rule passes its check. Then every u_k keeps one sign on each side of its root,
+//! the interval is the intersection of the three edge functions' sign intervals (a max and
+//! a min), and the chord is one piece. A lane where any of this fails is marked `slow`, and
+//! the caller traces that ray and beam with the scalar path, which gives the answer the
+//! renderer always gave. Every fast lane repeats the scalar path's floating-point
+//! operations in its order, so it gives the same bits (test
+//! `packets_equal_one_ray_at_a_time` in tests/methods.rs).
+
+#![cfg(target_arch = "x86_64")]
+
+use crate::beam::Beam;
+use crate::beam::intersect::Ray;
+use crate::beam::sweep::{MIN_COS, Viewed};
+use crate::integrate::Medium;
+use crate::integrate::fastexp::exp_lanes;
+use crate::simd::{F4, M4};
+
+/// Where the trapezoid rule is within this fraction of Simpson's rule, Simpson's is taken
+/// (the scalar path's constant, `integrate::sweep::SIMPSON_ACCEPT`).
+const SIMPSON_ACCEPT: f64 = 0.01;
+
+/// Four rays from the camera, lane by lane.
+#[derive(Clone, Copy)]
+pub struct Rays4 {
+    w: [F4; 3],
+    r_min: F4,
+    r_max: F4,
+    /// MIN_COS²·|w|² (the conditioning test's scale).
+    scale: F4,
+}
+
+impl Rays4 {
+    /// The rays in lanes (all four from the camera).
+    ///
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub fn new(rays: &[Ray; 4]) -> Rays4 {
+        let [a, b, c, d] = rays;
+        let lanes = |x: [f64; 4]| F4::from_array(x);
+        Rays4 {
+            w: [
+                lanes([a.dir.x, b.dir.x, c.dir.x, d.dir.x]),
+                lanes([a.dir.y, b.dir.y, c.dir.y, d.dir.y]),
+                lanes([a.dir.z, b.dir.z, c.dir.z, d.dir.z]),
+            ],
+            r_min: lanes([a.r_min, b.r_min, c.r_min, d.r_min]),
+            r_max: lanes([a.r_max, b.r_max, c.r_max, d.r_max]),
+            scale: lanes(rays.each_ref().map(|r| MIN_COS * MIN_COS * r.dir.length_squared())),
+        }
+    }
+}
+
+/// What the kernel found, lane by lane.
+#[derive(Debug, Clone, Copy)]
+pub struct Beam4 {
+    /// Lanes (bits) whose ray crosses the beam in one piece, found here.
+    pub pieces: u32,
+    /// Lanes (bits) the caller must trace with the scalar path.
+    pub slow: u32,
+    /// The piece of each lane in `pieces`: s from s0 to s1, r from r0 to r1.
+    pub s0: [f64; 4],
+    pub s1: [f64; 4],
+    pub r0: [f64; 4],
+    pub r1: [f64; 4],
+    /// Its value in the physical model (red, green, blue; not computed for the thesis model).
+    pub value: [[f64; 4]; 3],
+}
+
+/// Quadratic c0 + c1 x + c2 x², in Horner's order.
+#[inline]
+#[target_feature(enable = "avx2")]
+fn quad(c: &[F4; 3], x: F4) -> F4 {
+    (c[2] * x + c[1]) * x + c[0]
+}
+
+/// `beam` against the four `rays`, lane i in s ∈ [s_lo[i], s_hi[i]] (an empty range for a
+/// lane whose ray does not meet the beam's segments); the Simpson values only if `physical`.
+///
+/// # Safety
+/// The CPU must have AVX2.
+#[inline]
+#[target_feature(enable = "avx2")]
+pub fn beam4(
+    beam: &Beam,
+    view: &Viewed,
+    rays: &Rays4,
+    s_range: (glam::Vec4, glam::Vec4),
+    medium: &Medium,
+    physical: bool,
+) -> Beam4 {
+    let v = F4::splat;
+    let (zero, nan, inf) = (v(0.0), v(f64::NAN), v(f64::INFINITY));
+    // Sweep::from_view: u_k and G.
+    let [wx, wy, wz] = rays.w;
+    let (mx, my, mz) = view.components();
+    let f = |i: usize| (wx * v(mx[i]) + wy * v(my[i])) + wz * v(mz[i]);
+    let u = [[f(0), f(1), f(2)], [f(3), f(4), f(5)], [f(6), f(7), f(8)]];
+    let g = [(u[0][0] + u[1][0]) + u[2][0], (u[0][1] + u[1][1]) + u[2][1], (u[0][2] + u[1][2]) + u[2][2]];
+    let h = view.h();
+    // sweep::edges, lane by lane.
+    let s_lo = F4::from_f32(s_range.0).max(zero);
+    let s_hi = F4::from_f32(s_range.1).min(v(beam.s_max));
+    let active = s_lo.lt(s_hi);
+    let mut slow = M4::none();
+    // Per edge function: its sign at s_lo, and its roots in range, ra < rb (rb NaN unless
+    // there are two, ra NaN if there are none).
+    let mut sign = [slow; 3];
+    let (mut ra, mut rb) = ([nan; 3], [nan; 3]);
+    for k in 0..3 {
+        let [a, b, c] = u[k];
+        let (f_lo, f_hi) = (a + s_lo * (b + s_lo * c), a + s_hi * (b + s_hi * c));
+        let c2 = v(2.0) * c;
+        let (d_lo, d_hi) = (b + c2 * s_lo, b + c2 * s_hi);
+        let extremum_inside = d_lo.lt(zero) & d_hi.gt(zero) | d_lo.gt(zero) & d_hi.lt(zero);
+        let may_vanish = !(f_lo.gt(zero) & f_hi.gt(zero) | f_lo.lt(zero) & f_hi.lt(zero)) | extremum_inside;
+        let disc = b * b - v(4.0) * c * a;
+        let q = v(-0.5) * (b + disc.max(zero).sqrt().copysign(b));
+        let (x0, x1) = (q / c, a / q);
+        let linear = c.eq(zero);
+        // Only a beam whose vertex directions are parallel has c2 = 0: skip the division
+        // where no lane needs it.
+        let lin = if linear.bits() != 0 { -a / b } else { nan };
+        let no_real = disc.lt(zero);
+        let double_zero = q.eq(zero);
+        let p0 = linear.select(lin, no_real.select(nan, double_zero.select(zero, x0)));
+        let p1 = linear.select(nan, no_real.select(nan, double_zero.select(zero, x1)));
+        let (below0, below1) = (p0.le(s_lo), p1.le(s_lo));
+        let by_roots = linear.pick(below0.same(b.gt(zero)), c.gt(zero).same(below0.same(below1)));
+        sign[k] = may_vanish.pick(by_roots, f_lo.gt(zero));
+        let keep = |x: F4| (may_vanish & x.gt(s_lo) & x.lt(s_hi)).select(x, nan);
+        let (r0, r1) = (keep(p0), keep(p1));
+        let two = !(r0.is_nan() | r1.is_nan());
+        ra[k] = two.select(r0.min(r1), r0.is_nan().select(r1, r0));
+        rb[k] = two.select(r0.max(r1), nan);
+    }
+    // Cuts within the sliver tolerance of each other: where the sweep is ill-conditioned
+    // between them, the scalar path hands the beam over; next to a range end, always.
+    let eps = v(1e-6 * (1.0 + beam.s_max));
+    let [n0, n1, n2] = beam.c_len;
+    let c = |i: usize, m: usize| v(beam.c[m][i]);
+    // Conditioning::ill.
+    let ill = |s: F4| {
+        let gs = quad(&g, s);
+        let bound = (v(n2) * s + v(n1)) * s + v(n0);
+        let g2 = gs * gs;
+        let (x, y, z) = (
+            c(0, 0) + s * (c(0, 1) + s * c(0, 2)),
+            c(1, 0) + s * (c(1, 1) + s * c(1, 2)),
+            c(2, 0) + s * (c(2, 1) + s * c(2, 2)),
+        );
+        g2.lt(rays.scale * bound * bound) & g2.lt(rays.scale * ((x * x + y * y) + z * z))
+    };
+    slow = slow | (s_hi - s_lo).le(eps);
+    let roots = [ra[0], ra[1], ra[2], rb[0], rb[1], rb[2]];
+    // rb is NaN in most lanes: the pairs with it only where some lane has two roots.
+    let count = if (!(rb[0].is_nan() & rb[1].is_nan() & rb[2].is_nan())).bits() != 0 { 6 } else { 3 };
+    for i in 0..count {
+        let x = roots[i];
+        slow = slow | (x - s_lo).le(eps) | (s_hi - x).le(eps);
+        for &y in &roots[i + 1..count] {
+            let narrow = (x - y).abs().le(eps);
+            if narrow.bits() != 0 {
+                slow = slow | narrow & ill(v(0.5) * (x + y));
+            }
+        }
+    }
+    // The set where all u_k have the sign τ (+ or −): each u_k has it on an interval
+    // [lo, hi], or, with two roots and sign τ at s_lo, outside the gap (ra, rb).
+    let on_sign = |tau: bool| {
+        let (mut lo, mut hi) = (s_lo, s_hi);
+        let mut gaps = [(inf, inf); 3];
+        for k in 0..3 {
+            let same = if tau { sign[k] } else { !sign[k] };
+            let (none, two) = (ra[k].is_nan(), !rb[k].is_nan());
+            lo = lo.max(same.select(s_lo, none.select(inf, ra[k])));
+            hi = hi.min(same.select((none | two).select(s_hi, ra[k]), two.select(rb[k], s_hi)));
+            gaps[k] = ((same & two).select(ra[k], inf), (same & two).select(rb[k], inf));
+        }
+        // Cut out the gaps; a gap strictly inside leaves two intervals (→ scalar path).
+        let mut split = M4::none();
+        for (ga, gb) in gaps {
+            let (l_hi, r_lo) = (hi.min(ga), lo.max(gb));
+            let (left, right) = (lo.lt(l_hi), r_lo.lt(hi));
+            split = split | left & right;
+            (lo, hi) = (left.select(lo, r_lo), left.select(l_hi, hi));
+        }
+        (lo, hi, split)
+    };
+    let (a_pos, b_pos, split_pos) = on_sign(true);
+    let (a_neg, b_neg, split_neg) = on_sign(false);
+    let (pos, neg) = (a_pos.lt(b_pos), a_neg.lt(b_neg));
+    slow = slow | pos & neg | split_pos | split_neg;
+    let (sa, sb) = (pos.select(a_pos, a_neg), pos.select(b_pos, b_neg));
+    // An inside stretch no longer than `tiny` is dropped (as pieces_on does).
+    let inside = (pos | neg) & (sb - sa).gt(v(1e-13 * (1.0 + beam.s_max)));
+    // add_interval: the conditioning at both ends and the middle.
+    let mid = v(0.5) * (sa + sb);
+    slow = slow | inside & (ill(sa) | ill(mid) | ill(sb));
+    // interval: the fold band.
+    slow = slow | inside & sa.max(v(beam.s_fold)).le(sb.min(v(beam.s_fold_end)));
+    // clip: r at the ends, inside the ray's range.
+    let r_at = |s: F4| {
+        let e = (((zero * s + v(h[3])) * s + v(h[2])) * s + v(h[1])) * s + v(h[0]);
+        -e / quad(&g, s)
+    };
+    let (r0, r1) = (r_at(sa), r_at(sb));
+    slow = slow | inside & !(r0.is_finite() & r1.is_finite());
+    let overlaps = r0.max(r1).gt(rays.r_min) & r0.min(r1).lt(rays.r_max);
+    for limit in [rays.r_min, rays.r_max] {
+        slow = slow | inside & overlaps & ((r0 - limit) * (r1 - limit)).lt(zero);
+    }
+    let mut piece = active & inside & overlaps & !slow;
+    let mut value = [[0.0; 4]; 3];
+    if physical && piece.bits() != 0 {
+        // physical_piece: Simpson's rule on the nodes, checked against the trapezoid rule.
+        let t = &beam.t;
+        let gph = medium.phase_g;
+        let (w, path) = {
+            let node = |x: F4| {
+                // weight_and_path, lane = ray.
+                let inv = v(1.0) / quad(&g, x);
+                let l = [quad(&u[0], x) * inv, quad(&u[1], x) * inv, quad(&u[2], x) * inv];
+                let r = -(((v(h[3]) * x + v(h[2])) * x + v(h[1])) * x + v(h[0])) * inv;
+                let dot3 = |a: f64, b: f64, c: f64| (l[0] * v(a) + l[1] * v(b)) + l[2] * v(c);
+                let (dx, dy, dz) =
+                    (dot3(t[0].x, t[1].x, t[2].x), dot3(t[0].y, t[1].y, t[2].y), dot3(t[0].z, t[1].z, t[2].z));
+                let dl = ((dx * dx + dy * dy) + dz * dz).sqrt();
+                let cos = -((dx * wx + dy * wy) + dz * wz) / dl;
+                let denom = v(1.0 + gph * gph) - v(2.0 * gph) * cos;
+                let phase = v(1.0 - gph * gph) / ((v(4.0 * std::f64::consts::PI) * denom) * denom.sqrt());
+                ((v(2.0) * dl) * inv.abs() * phase, r + x * dl)
+            };
+            let (a, m, b) = (node(sa), node(mid), node(sb));
+            ([a.0, m.0, b.0], [a.1, m.1, b.1])
+        };
+        let len = sb - sa;
+        let amplitude = medium.sigma_s * beam.flux;
+        let sigma = medium.sigma_t;
+        let mut accept = piece;
+        for (ch, (amp, sig)) in
+            [(amplitude.x, sigma.x), (amplitude.y, sigma.y), (amplitude.z, sigma.z)].into_iter().enumerate()
+        {
+            // The attenuation in f32 lanes, as integrand_at_nodes has it.
+            let f = |i: usize| (v(amp) * w[i]) * (-v(sig) * path[i]).map_f32(exp_lanes);
+            let (fa, fm, fb) = (f(0), f(1), f(2));
+            let simpson = ((fa + v(4.0) * fm) + fb) * (len / v(6.0));
+            let trapezoid = (fa + fb) * (v(0.5) * len);
+            accept = accept & (simpson - trapezoid).abs().le(v(SIMPSON_ACCEPT) * simpson.abs()) & simpson.is_finite();
+            value[ch] = simpson.to_array();
+        }
+        slow = slow | piece & !accept;
+        piece = piece & accept;
+    }
+    Beam4 {
+        pieces: piece.bits(),
+        slow: (active & slow).bits(),
+        s0: sa.to_array(),
+        s1: sb.to_array(),
+        r0: r0.to_array(),
+        r1: r1.to_array(),
+        value,
+    }
+}

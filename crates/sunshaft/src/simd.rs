@@ -1,0 +1,284 @@
+//! Four f64 lanes in one AVX register, for the kernels that run four rays side by side
+//! ([`crate::render::packet`]).
+//!
+//! Written by hand because the SIMD crates pick their instructions when they are compiled
+//! (`wide` follows the crate's `target-feature` flags, `std::simd` is not stable), while the
+//! renderer is one binary that chooses AVX2 at run time.
+//!
+//! Soundness: an [`F4`] or [`M4`] can only be made by functions compiled with the AVX2
+//! target feature (`#[target_feature(enable = "avx2")]`), which safe code can only call from
+//! code compiled with that feature, and other code only through `unsafe` after checking that
+//! the CPU has it. So where an `F4` exists, the CPU has AVX2, and the operators below may use
+//! its instructions (their `unsafe` blocks rely on exactly this).
+//!
+//! Every operation is one IEEE instruction, as the scalar code's, and nothing is fused, so
+//! a kernel that repeats the scalar code's operations in its order gives the same bits.
+
+#![cfg(target_arch = "x86_64")]
+
+use std::arch::x86_64::*;
+use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
+
+/// Four f64 lanes.
+#[derive(Clone, Copy, Debug)]
+pub struct F4(__m256d);
+
+/// Four lane masks (all bits set or clear), the results of comparisons.
+#[derive(Clone, Copy, Debug)]
+pub struct M4(__m256d);
+
+impl F4 {
+    /// A constructor.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2 (this makes the token that the other operations rely on).
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub fn splat(x: f64) -> F4 {
+        F4(_mm256_set1_pd(x))
+    }
+
+    /// A constructor.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2 (this makes the token that the other operations rely on).
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub fn from_array(a: [f64; 4]) -> F4 {
+        F4(_mm256_set_pd(a[3], a[2], a[1], a[0]))
+    }
+
+    /// A constructor: four f32 lanes, widened (exactly).
+    ///
+    /// # Safety
+    /// The CPU must have AVX2 (this makes the token that the other operations rely on).
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub fn from_f32(a: glam::Vec4) -> F4 {
+        F4(_mm256_cvtps_pd(a.into()))
+    }
+
+    #[inline(always)]
+    pub fn to_array(self) -> [f64; 4] {
+        let mut out = [0.0; 4];
+        // SAFETY: `self` is an F4: the CPU has AVX2 (module text); `out` holds four f64,
+        // the 32 bytes the unaligned store writes.
+        unsafe { _mm256_storeu_pd(out.as_mut_ptr(), self.0) };
+        out
+    }
+
+    #[inline(always)]
+    pub fn sqrt(self) -> F4 {
+        // SAFETY: `self` is an F4 or M4: the CPU has AVX2 (module text).
+        unsafe { F4(_mm256_sqrt_pd(self.0)) }
+    }
+
+    /// |x| (the sign bit cleared).
+    #[inline(always)]
+    pub fn abs(self) -> F4 {
+        // SAFETY: `self` is an F4 or M4: the CPU has AVX2 (module text).
+        unsafe { F4(_mm256_andnot_pd(_mm256_set1_pd(-0.0), self.0)) }
+    }
+
+    /// |self| with the sign of `sign` (f64::copysign).
+    #[inline(always)]
+    pub fn copysign(self, sign: F4) -> F4 {
+        // SAFETY: `self` is an F4 or M4: the CPU has AVX2 (module text).
+        unsafe {
+            let bit = _mm256_set1_pd(-0.0);
+            F4(_mm256_or_pd(_mm256_andnot_pd(bit, self.0), _mm256_and_pd(bit, sign.0)))
+        }
+    }
+
+    /// The larger lane of each pair; `o` where either is NaN (f64::max where `o` is a number).
+    #[inline(always)]
+    pub fn max(self, o: F4) -> F4 {
+        // SAFETY: `self` is an F4 or M4: the CPU has AVX2 (module text).
+        unsafe { F4(_mm256_max_pd(self.0, o.0)) }
+    }
+
+    /// The smaller lane of each pair; `o` where either is NaN (f64::min where `o` is a number).
+    #[inline(always)]
+    pub fn min(self, o: F4) -> F4 {
+        // SAFETY: `self` is an F4 or M4: the CPU has AVX2 (module text).
+        unsafe { F4(_mm256_min_pd(self.0, o.0)) }
+    }
+
+    #[inline(always)]
+    pub fn lt(self, o: F4) -> M4 {
+        // SAFETY: `self` is an F4 or M4: the CPU has AVX2 (module text).
+        unsafe { M4(_mm256_cmp_pd::<_CMP_LT_OQ>(self.0, o.0)) }
+    }
+
+    #[inline(always)]
+    pub fn le(self, o: F4) -> M4 {
+        // SAFETY: `self` is an F4 or M4: the CPU has AVX2 (module text).
+        unsafe { M4(_mm256_cmp_pd::<_CMP_LE_OQ>(self.0, o.0)) }
+    }
+
+    #[inline(always)]
+    pub fn gt(self, o: F4) -> M4 {
+        // SAFETY: `self` is an F4 or M4: the CPU has AVX2 (module text).
+        unsafe { M4(_mm256_cmp_pd::<_CMP_GT_OQ>(self.0, o.0)) }
+    }
+
+    #[inline(always)]
+    pub fn eq(self, o: F4) -> M4 {
+        // SAFETY: `self` is an F4 or M4: the CPU has AVX2 (module text).
+        unsafe { M4(_mm256_cmp_pd::<_CMP_EQ_OQ>(self.0, o.0)) }
+    }
+
+    #[inline(always)]
+    pub fn is_nan(self) -> M4 {
+        // SAFETY: `self` is an F4 or M4: the CPU has AVX2 (module text).
+        unsafe { M4(_mm256_cmp_pd::<_CMP_UNORD_Q>(self.0, self.0)) }
+    }
+
+    /// `f` on the lanes rounded to f32 (as `as f32` rounds), widened back to f64.
+    #[inline(always)]
+    pub fn map_f32(self, f: impl Fn(glam::Vec4) -> glam::Vec4) -> F4 {
+        // SAFETY: `self` is an F4 or M4: the CPU has AVX2 (module text).
+        unsafe {
+            let x = glam::Vec4::from(_mm256_cvtpd_ps(self.0));
+            F4(_mm256_cvtps_pd(f(x).into()))
+        }
+    }
+
+    /// Neither NaN nor infinite.
+    #[inline(always)]
+    pub fn is_finite(self) -> M4 {
+        // SAFETY: `self` is an F4 or M4: the CPU has AVX2 (module text).
+        unsafe { self.abs().lt(F4::splat(f64::INFINITY)) }
+    }
+}
+
+impl M4 {
+    /// No lane set.
+    /// A constructor.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2 (this makes the token that the other operations rely on).
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub fn none() -> M4 {
+        M4(_mm256_setzero_pd())
+    }
+
+    /// The mask `a` where this one is set, else `b`.
+    #[inline(always)]
+    pub fn pick(self, a: M4, b: M4) -> M4 {
+        // SAFETY: `self` is an F4 or M4: the CPU has AVX2 (module text).
+        unsafe { M4(_mm256_blendv_pd(b.0, a.0, self.0)) }
+    }
+
+    /// `a` where the mask is set, else `b`.
+    #[inline(always)]
+    pub fn select(self, a: F4, b: F4) -> F4 {
+        // SAFETY: `self` is an F4 or M4: the CPU has AVX2 (module text).
+        unsafe { F4(_mm256_blendv_pd(b.0, a.0, self.0)) }
+    }
+
+    /// Bit i set where lane i is.
+    #[inline(always)]
+    pub fn bits(self) -> u32 {
+        // SAFETY: `self` is an F4 or M4: the CPU has AVX2 (module text).
+        unsafe { _mm256_movemask_pd(self.0) as u32 }
+    }
+
+    /// Lane-wise equality of two masks (both set or both clear).
+    #[inline(always)]
+    pub fn same(self, o: M4) -> M4 {
+        // SAFETY: `self` is an F4 or M4: the CPU has AVX2 (module text).
+        unsafe { !M4(_mm256_xor_pd(self.0, o.0)) }
+    }
+}
+
+// SAFETY (every `unsafe` block below): the operands are `F4`s or `M4`s, which exist only
+// where the CPU has AVX2 (module text), so the AVX instruction exists.
+macro_rules! binary {
+    ($trait:ident, $method:ident, $ty:ident, $intrinsic:ident) => {
+        impl $trait for $ty {
+            type Output = $ty;
+            #[inline(always)]
+            fn $method(self, o: $ty) -> $ty {
+                $ty(unsafe { $intrinsic(self.0, o.0) })
+            }
+        }
+    };
+}
+
+binary!(Add, add, F4, _mm256_add_pd);
+binary!(Sub, sub, F4, _mm256_sub_pd);
+binary!(Mul, mul, F4, _mm256_mul_pd);
+binary!(Div, div, F4, _mm256_div_pd);
+binary!(BitAnd, bitand, M4, _mm256_and_pd);
+binary!(BitOr, bitor, M4, _mm256_or_pd);
+
+impl Neg for F4 {
+    type Output = F4;
+    /// The sign bit flipped, as scalar negation.
+    #[inline(always)]
+    fn neg(self) -> F4 {
+        F4(unsafe { _mm256_xor_pd(self.0, _mm256_set1_pd(-0.0)) })
+    }
+}
+
+impl Not for M4 {
+    type Output = M4;
+    #[inline(always)]
+    fn not(self) -> M4 {
+        M4(unsafe { _mm256_xor_pd(self.0, _mm256_castsi256_pd(_mm256_set1_epi64x(-1))) })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The lanes do what the scalar operations do, bit for bit, NaN and signed zeros included.
+    #[test]
+    fn lanes_match_scalar_operations() {
+        if !std::is_x86_feature_detected!("avx2") {
+            return;
+        }
+        // SAFETY: AVX2 was just detected.
+        unsafe { check() }
+    }
+
+    #[target_feature(enable = "avx2")]
+    fn check() {
+        let xs = [1.5, -0.0, 0.0, -2.25, f64::NAN, f64::INFINITY, 3e-300, -7.0];
+        for (i, &a) in xs.iter().enumerate() {
+            let b = xs[(i + 3) % xs.len()];
+            let (fa, fb) = (F4::splat(a), F4::splat(b));
+            let same = |v: F4, want: f64| assert_eq!(v.to_array()[2].to_bits(), want.to_bits(), "{a} {b}");
+            same(fa + fb, a + b);
+            same(fa - fb, a - b);
+            same(fa * fb, a * b);
+            same(fa / fb, a / b);
+            same(-fa, -a);
+            same(fa.abs(), a.abs());
+            same(fa.copysign(fb), a.copysign(b));
+            if !b.is_nan() {
+                same(fa.max(fb), a.max(b));
+                same(fa.min(fb), a.min(b));
+            }
+            if !a.is_nan() {
+                same(fa.sqrt(), a.sqrt());
+            }
+            assert_eq!(fa.lt(fb).bits() == 0xF, a < b);
+            assert_eq!(fa.le(fb).bits() == 0xF, a <= b);
+            assert_eq!(fa.gt(fb).bits() == 0xF, a > b);
+            assert_eq!(fa.eq(fb).bits() == 0xF, a == b);
+            assert_eq!(fa.is_nan().bits() == 0xF, a.is_nan());
+            assert_eq!(fa.is_finite().bits() == 0xF, a.is_finite());
+            let m = fa.lt(fb);
+            assert_eq!(m.select(fa, fb).to_array()[0].to_bits(), if a < b { a } else { b }.to_bits());
+            assert_eq!((!m).bits() == 0xF, a.partial_cmp(&b) != Some(std::cmp::Ordering::Less));
+            assert_eq!(m.same(fa.le(fb)).bits() == 0xF, (a < b) == (a <= b));
+        }
+        let v = F4::from_array([1.0, 2.0, 3.0, 4.0]);
+        assert_eq!(v.to_array(), [1.0, 2.0, 3.0, 4.0]);
+        assert_eq!(v.gt(F4::splat(2.5)).bits(), 0b1100);
+    }
+}
