@@ -23,6 +23,10 @@ use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 #[derive(Clone, Copy, Debug)]
 pub struct F4(__m256d);
 
+/// Eight f32 lanes (two groups of four rays), for the integrand's f32 part.
+#[derive(Clone, Copy, Debug)]
+pub struct F8(__m256);
+
 /// Four lane masks (all bits set or clear), the results of comparisons.
 #[derive(Clone, Copy, Debug)]
 pub struct M4(__m256d);
@@ -193,6 +197,65 @@ impl M4 {
     }
 }
 
+impl F8 {
+    /// A constructor.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2 (this makes the token that the other operations rely on).
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub fn splat(x: f32) -> F8 {
+        F8(_mm256_set1_ps(x))
+    }
+
+    /// `lo` in lanes 0–3 and `hi` in lanes 4–7, each rounded to f32 (as `as f32` rounds).
+    #[inline(always)]
+    pub fn from_halves(lo: F4, hi: F4) -> F8 {
+        // SAFETY: `lo` is an F4: the CPU has AVX2 (module text).
+        unsafe { F8(_mm256_set_m128(_mm256_cvtpd_ps(hi.0), _mm256_cvtpd_ps(lo.0))) }
+    }
+
+    /// Lanes 0–3 and lanes 4–7, widened to f64 (exactly).
+    #[inline(always)]
+    pub fn halves(self) -> (F4, F4) {
+        // SAFETY: `self` is an F8: the CPU has AVX2 (module text).
+        unsafe {
+            (
+                F4(_mm256_cvtps_pd(_mm256_castps256_ps128(self.0))),
+                F4(_mm256_cvtps_pd(_mm256_extractf128_ps::<1>(self.0))),
+            )
+        }
+    }
+
+    #[inline(always)]
+    pub fn sqrt(self) -> F8 {
+        // SAFETY: `self` is an F8: the CPU has AVX2 (module text).
+        unsafe { F8(_mm256_sqrt_ps(self.0)) }
+    }
+
+    /// e^x lane by lane: `integrate::fastexp::exp_lanes`, step by step (the same bits).
+    #[inline(always)]
+    pub fn exp(self) -> F8 {
+        use crate::integrate::fastexp::{CLAMP, LN2_HI, LN2_LO, ROUND32, TAYLOR};
+        // SAFETY: `self` is an F8: the CPU has AVX2 (module text).
+        unsafe {
+            let s = |x: f32| F8(_mm256_set1_ps(x));
+            // glam's clamp: max with the lower bound, then min with the upper.
+            let x = F8(_mm256_min_ps(_mm256_max_ps(self.0, s(CLAMP.0).0), s(CLAMP.1).0));
+            let t = x * s(std::f32::consts::LOG2_E) + s(ROUND32);
+            let n = t - s(ROUND32);
+            let r = (x - n * s(LN2_HI)) - n * s(LN2_LO);
+            let mut p = s(TAYLOR[0]);
+            for c in &TAYLOR[1..] {
+                p = p * r + s(*c);
+            }
+            let bits = _mm256_sub_epi32(_mm256_castps_si256(t.0), _mm256_set1_epi32(ROUND32.to_bits() as i32));
+            let scale = _mm256_slli_epi32::<23>(_mm256_add_epi32(bits, _mm256_set1_epi32(127)));
+            p * F8(_mm256_castsi256_ps(scale))
+        }
+    }
+}
+
 // SAFETY (every `unsafe` block below): the operands are `F4`s or `M4`s, which exist only
 // where the CPU has AVX2 (module text), so the AVX instruction exists.
 macro_rules! binary {
@@ -212,6 +275,10 @@ binary!(Sub, sub, F4, _mm256_sub_pd);
 binary!(Mul, mul, F4, _mm256_mul_pd);
 binary!(Div, div, F4, _mm256_div_pd);
 binary!(BitAnd, bitand, M4, _mm256_and_pd);
+binary!(Add, add, F8, _mm256_add_ps);
+binary!(Sub, sub, F8, _mm256_sub_ps);
+binary!(Mul, mul, F8, _mm256_mul_ps);
+binary!(Div, div, F8, _mm256_div_ps);
 binary!(BitOr, bitor, M4, _mm256_or_pd);
 
 impl Neg for F4 {
@@ -276,6 +343,17 @@ mod tests {
             assert_eq!(m.select(fa, fb).to_array()[0].to_bits(), if a < b { a } else { b }.to_bits());
             assert_eq!((!m).bits() == 0xF, a.partial_cmp(&b) != Some(std::cmp::Ordering::Less));
             assert_eq!(m.same(fa.le(fb)).bits() == 0xF, (a < b) == (a <= b));
+        }
+        // F8: the halves round and widen as `as` does, and exp is exp_lanes bit for bit.
+        for k in 0..2000 {
+            let x = -90.0 + 0.0451 * k as f64;
+            let lo = F4::from_array([x, x + 0.01, x - 0.013, 0.5 * x]);
+            let hi = F4::from_array([x * 0.3, -x * 1e-3, x + 0.5, 0.0]);
+            let (a, b) = F8::from_halves(lo, hi).exp().halves();
+            let want = |v: [f64; 4]| crate::integrate::fastexp::exp_lanes(glam::Vec4::from_array(v.map(|x| x as f32)));
+            let got = |f: F4| f.to_array().map(|x| (x as f32).to_bits());
+            assert_eq!(got(a), want(lo.to_array()).to_array().map(f32::to_bits), "x = {x}");
+            assert_eq!(got(b), want(hi.to_array()).to_array().map(f32::to_bits), "x = {x}");
         }
         let v = F4::from_array([1.0, 2.0, 3.0, 4.0]);
         assert_eq!(v.to_array(), [1.0, 2.0, 3.0, 4.0]);

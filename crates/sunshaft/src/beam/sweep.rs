@@ -110,10 +110,17 @@ impl Sweep {
         (self.g[2] * s + self.g[1]) * s + self.g[0]
     }
 
-    /// r(s) = −H(s)/G(s), where the ray's line meets the plane of T(s).
+    /// H(s), in Horner's order.
+    #[inline]
+    pub fn h_at(&self, s: f64) -> f64 {
+        ((self.h[3] * s + self.h[2]) * s + self.h[1]) * s + self.h[0]
+    }
+
+    /// r(s) = −H(s)/G(s), where the ray's line meets the plane of T(s), as −H(s)·(1/G(s))
+    /// (the integrand needs 1/G at the same depths: one division for both).
     #[inline]
     pub fn r_at(&self, s: f64) -> f64 {
-        -poly::eval(&self.h, s) / self.g_at(s)
+        -self.h_at(s) * (1.0 / self.g_at(s))
     }
 
     /// The barycentric coordinates λ(s) of that point, and 1/G(s).
@@ -173,7 +180,9 @@ pub fn edges(beam: &Beam, sw: &Sweep, s_range: (f64, f64)) -> Edges {
         let may_vanish = !(f_lo > 0.0 && f_hi > 0.0 || f_lo < 0.0 && f_hi < 0.0) || extremum_inside;
         let disc = b * b - 4.0 * c * a;
         let q = -0.5 * (b + disc.max(0.0).sqrt().copysign(b));
-        let (x0, x1) = (q / c, a / q);
+        // q/c and a/q by one division (the cases it breaks, c = 0 or q = 0, take others).
+        let inv_qc = 1.0 / (q * c);
+        let (x0, x1) = (q * q * inv_qc, a * c * inv_qc);
         let pair = if c == 0.0 {
             [-a / b, f64::NAN]
         } else if disc < 0.0 {

@@ -17,21 +17,31 @@ pub fn exp_rgb(v: Rgb) -> Rgb {
     Rgb::new(e.x as f64, e.y as f64, e.z as f64)
 }
 
-/// e^x in each of four f32 lanes, as [`exp_rgb`] (the same error bound).
+/// The range exponents are clamped to.
+pub(crate) const CLAMP: (f32, f32) = (-87.0, 88.0);
+/// 1.5·2²³: adding it rounds to an integer n and leaves n in the low mantissa bits.
+pub(crate) const ROUND32: f32 = 12_582_912.0;
+/// ln 2 in two parts (Cody–Waite): n·LN2_HI is exact for |n| ≤ 127.
+pub(crate) const LN2_HI: f32 = 0.693_145_75;
+pub(crate) const LN2_LO: f32 = 1.428_606_8e-6;
+/// The Taylor coefficients of e^r, highest order first (Horner's order).
+pub(crate) const TAYLOR: [f32; 8] = [1.0 / 5040.0, 1.0 / 720.0, 1.0 / 120.0, 1.0 / 24.0, 1.0 / 6.0, 0.5, 1.0, 1.0];
+
+/// e^x in each of four f32 lanes, as [`exp_rgb`] (the same error bound). The four-ray
+/// kernel has the same steps in eight lanes (`simd::F8::exp`).
 #[inline(always)]
 pub fn exp_lanes(x: glam::Vec4) -> glam::Vec4 {
     use glam::Vec4;
-    let x = x.clamp(Vec4::splat(-87.0), Vec4::splat(88.0));
+    let x = x.clamp(Vec4::splat(CLAMP.0), Vec4::splat(CLAMP.1));
     // x = n ln2 + r, |r| ≤ ln2/2 (n rounded by the 1.5·2²³ trick: t = 1.5·2²³ + n is
     // exact, and its bits are those of 1.5·2²³ plus n).
-    const ROUND32: f32 = 12_582_912.0;
     let t = x * std::f32::consts::LOG2_E + Vec4::splat(ROUND32);
     let n = t - Vec4::splat(ROUND32);
-    let r = (x - n * 0.693_145_75) - n * 1.428_606_8e-6;
+    let r = (x - n * LN2_HI) - n * LN2_LO;
     // Taylor to r⁷: |r|⁸/8! < 6·10⁻¹⁰.
-    let mut p = Vec4::splat(1.0 / 5040.0);
-    for c in [1.0 / 720.0, 1.0 / 120.0, 1.0 / 24.0, 1.0 / 6.0, 0.5, 1.0, 1.0] {
-        p = p * r + Vec4::splat(c);
+    let mut p = Vec4::splat(TAYLOR[0]);
+    for c in &TAYLOR[1..] {
+        p = p * r + Vec4::splat(*c);
     }
     // 2^n by the exponent bits (−126 ≤ n ≤ 127 after the clamp), integer arithmetic on
     // t's bits (no float-to-integer conversion).

@@ -13,7 +13,6 @@ use super::quadrature::integrate_smooth;
 use super::{Medium, PHYSICAL_TOLERANCE, thesis};
 use crate::beam::Beam;
 use crate::beam::intersect::Ray;
-use crate::beam::optics::hg_phase;
 use crate::beam::sweep::{Piece, Sweep};
 use crate::scene::Rgb;
 use glam::Vec4;
@@ -23,16 +22,41 @@ use glam::Vec4;
 /// piece is short next to the scales on which it varies.
 const SIMPSON_ACCEPT: f64 = 0.01;
 
-/// The physical model's integrand in s (module text).
+/// The physical model's integrand in s (module text), at one depth.
 #[inline]
 pub fn physical_integrand(beam: &Beam, ray: &Ray, medium: &Medium, sw: &Sweep, s: f64) -> Rgb {
-    let (l, inv) = sw.lambda_at(s);
-    let r = -crate::beam::poly::eval(&sw.h, s) * inv;
-    let d = l[0] * beam.t[0] + l[1] * beam.t[1] + l[2] * beam.t[2];
-    let dl = d.length();
-    let cos = -d.dot(ray.dir) / dl;
-    let weight = 2.0 * dl * inv.abs() * hg_phase(cos, medium.phase_g);
-    medium.sigma_s * beam.flux * weight * exp_rgb(-medium.sigma_t * (r + s * dl))
+    let (weight, path) = weight_and_path(beam, ray, medium, sw, [s; 4]);
+    medium.sigma_s * beam.flux * weight[0] * exp_rgb(-medium.sigma_t * path[0])
+}
+
+/// The Henyey–Greenstein constants of [`weight_f32`] for asymmetry g, in f32.
+#[derive(Debug, Clone, Copy)]
+pub struct PhaseConsts {
+    /// 1 + g², 2g, (1 − g²)/(2π).
+    pub k: [f32; 3],
+}
+
+impl PhaseConsts {
+    pub fn new(g: f64) -> Self {
+        PhaseConsts {
+            k: [(1.0 + g * g) as f32, (2.0 * g) as f32, ((1.0 - g * g) / (2.0 * std::f64::consts::PI)) as f32],
+        }
+    }
+}
+
+/// The integrand's factor 2|d|·|1/G|·p(cos), cos = −d̂·w, p the Henyey–Greenstein phase
+/// (1 − g²)/(4π (1 + g² − 2g cos)^{3/2}), and |d|, in f32. With D = (1 + g²)|d| + 2g d·w
+/// (= |d|(1 + g² − 2g cos) > 0) and q = |d|/D it is (1 − g²)/(2π)·|1/G|·|d|·q·√q: one
+/// division and two square roots. f32 is ample here: the cancellation in D (forward
+/// scattering, D → (1−g)²|d|) costs a few times (1+g)²/(1−g)² ulps, 5·10⁻⁶ relative at
+/// g = 0.8 and 4·10⁻⁵ at g = 0.924, against the integral's 10⁻³. The four-ray kernel does
+/// the same operations in eight lanes.
+#[inline(always)]
+pub fn weight_f32(d: [f32; 3], w: [f32; 3], inv_abs: f32, c: &PhaseConsts) -> (f32, f32) {
+    let dl = ((d[0] * d[0] + d[1] * d[1]) + d[2] * d[2]).sqrt();
+    let dw = (d[0] * w[0] + d[1] * w[1]) + d[2] * w[2];
+    let q = dl / (c.k[0] * dl + c.k[1] * dw);
+    ((((c.k[2] * inv_abs) * dl) * q) * q.sqrt(), dl)
 }
 
 /// The physical model's radiance from one piece: Simpson's rule on [s0, s1] where the
@@ -54,18 +78,7 @@ pub fn physical_piece(beam: &Beam, ray: &Ray, medium: &Medium, sw: &Sweep, p: &P
 #[inline(always)]
 fn integrand_at_nodes(beam: &Beam, ray: &Ray, medium: &Medium, sw: &Sweep, nodes: [f64; 3]) -> [Rgb; 3] {
     // Lane 3 repeats node 1 (its result is dropped).
-    let s = [nodes[0], nodes[1], nodes[2], nodes[1]];
-    #[cfg(target_arch = "x86_64")]
-    let (weight, path) = if std::is_x86_feature_detected!("avx2") {
-        // SAFETY: `avx2::weight_and_path` is compiled with the AVX2 target feature; the
-        // detection just above says this CPU has it, so every instruction it uses exists
-        // here (the detection is cached: an atomic load).
-        unsafe { avx2::weight_and_path(beam, ray, medium, sw, s) }
-    } else {
-        weight_and_path(beam, ray, medium, sw, s)
-    };
-    #[cfg(not(target_arch = "x86_64"))]
-    let (weight, path) = weight_and_path(beam, ray, medium, sw, s);
+    let (weight, path) = weight_and_path(beam, ray, medium, sw, [nodes[0], nodes[1], nodes[2], nodes[1]]);
     let lanes = |v: [f64; 4]| Vec4::new(v[0] as f32, v[1] as f32, v[2] as f32, v[3] as f32);
     let amplitude = medium.sigma_s * beam.flux;
     // The exponent in f64, as exp_rgb has it, then to f32.
@@ -74,111 +87,28 @@ fn integrand_at_nodes(beam: &Beam, ray: &Ray, medium: &Medium, sw: &Sweep, nodes
     [0, 1, 2].map(|i| amplitude * weight[i] * Rgb::new(ex[i] as f64, ey[i] as f64, ez[i] as f64))
 }
 
-/// At each depth s of `s`: the integrand's factor 2|d|/|G| · p(cos) (its `weight`) and the
-/// light's path r + s|d| (the attenuation's argument over σt), lane by lane.
+/// At each depth s of `s`: the integrand's factor 2|d|/|G| · p(cos) (its `weight`, by
+/// [`weight_f32`]) and the light's path r + s|d| (the attenuation's argument over σt).
+/// The four-ray kernel (`render::packet`) repeats these operations, lane = ray.
 #[inline(always)]
 fn weight_and_path(beam: &Beam, ray: &Ray, medium: &Medium, sw: &Sweep, s: [f64; 4]) -> ([f64; 4], [f64; 4]) {
     let quad = |c: &[f64; 3], x: f64| (c[2] * x + c[1]) * x + c[0];
-    let (t, w, g) = (&beam.t, ray.dir, medium.phase_g);
+    let t = beam.t.map(|t| [t.x as f32, t.y as f32, t.z as f32]);
+    let w = [ray.dir.x as f32, ray.dir.y as f32, ray.dir.z as f32];
+    let consts = PhaseConsts::new(medium.phase_g);
     let mut weight = [0.0; 4];
     let mut path = [0.0; 4];
     for i in 0..4 {
         let x = s[i];
-        let inv = 1.0 / quad(&sw.g, x);
-        let l = [quad(&sw.u[0], x) * inv, quad(&sw.u[1], x) * inv, quad(&sw.u[2], x) * inv];
-        let r = -(((sw.h[3] * x + sw.h[2]) * x + sw.h[1]) * x + sw.h[0]) * inv;
-        let dx = l[0] * t[0].x + l[1] * t[1].x + l[2] * t[2].x;
-        let dy = l[0] * t[0].y + l[1] * t[1].y + l[2] * t[2].y;
-        let dz = l[0] * t[0].z + l[1] * t[1].z + l[2] * t[2].z;
-        let dl = (dx * dx + dy * dy + dz * dz).sqrt();
-        let cos = -(dx * w.x + dy * w.y + dz * w.z) / dl;
-        // hg_phase, inline.
-        let denom = 1.0 + g * g - 2.0 * g * cos;
-        let phase = (1.0 - g * g) / (4.0 * std::f64::consts::PI * denom * denom.sqrt());
-        weight[i] = 2.0 * dl * inv.abs() * phase;
-        path[i] = r + x * dl;
+        let inv = 1.0 / sw.g_at(x);
+        let l = [(quad(&sw.u[0], x) * inv) as f32, (quad(&sw.u[1], x) * inv) as f32, (quad(&sw.u[2], x) * inv) as f32];
+        let r = -sw.h_at(x) * inv;
+        let d: [f32; 3] = std::array::from_fn(|c| (l[0] * t[0][c] + l[1] * t[1][c]) + l[2] * t[2][c]);
+        let (wt, dl) = weight_f32(d, w, inv.abs() as f32, &consts);
+        weight[i] = wt as f64;
+        path[i] = r + x * dl as f64;
     }
     (weight, path)
-}
-
-/// [`weight_and_path`] in one AVX register per quantity: the same operations in the same
-/// order (no fused multiply-add), so the same bits. Written with intrinsics because the
-/// compiler leaves the lane loop above scalar.
-#[cfg(target_arch = "x86_64")]
-mod avx2 {
-    use super::{Beam, Medium, Ray, Sweep};
-    use std::arch::x86_64::*;
-
-    #[inline]
-    #[target_feature(enable = "avx2")]
-    fn quad(c: &[f64; 3], x: __m256d) -> __m256d {
-        let s = _mm256_set1_pd;
-        _mm256_add_pd(_mm256_mul_pd(_mm256_add_pd(_mm256_mul_pd(s(c[2]), x), s(c[1])), x), s(c[0]))
-    }
-
-    /// a·x + b·y + c·z, summed left to right.
-    #[inline]
-    #[target_feature(enable = "avx2")]
-    fn dot3(a: __m256d, x: f64, b: __m256d, y: f64, c: __m256d, z: f64) -> __m256d {
-        let s = _mm256_set1_pd;
-        _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(a, s(x)), _mm256_mul_pd(b, s(y))), _mm256_mul_pd(c, s(z)))
-    }
-
-    #[inline]
-    #[target_feature(enable = "avx2")]
-    fn lanes(v: __m256d) -> [f64; 4] {
-        // SAFETY: __m256d and [f64; 4] have the same size, and every bit pattern is a valid
-        // [f64; 4].
-        unsafe { std::mem::transmute::<__m256d, [f64; 4]>(v) }
-    }
-
-    #[inline]
-    #[target_feature(enable = "avx2")]
-    pub(super) fn weight_and_path(
-        beam: &Beam,
-        ray: &Ray,
-        medium: &Medium,
-        sw: &Sweep,
-        s: [f64; 4],
-    ) -> ([f64; 4], [f64; 4]) {
-        let v = _mm256_set1_pd;
-        let (t, w, g) = (&beam.t, ray.dir, medium.phase_g);
-        let neg = |a: __m256d| _mm256_xor_pd(a, v(-0.0));
-        let x = _mm256_set_pd(s[3], s[2], s[1], s[0]);
-        let inv = _mm256_div_pd(v(1.0), quad(&sw.g, x));
-        let l = [
-            _mm256_mul_pd(quad(&sw.u[0], x), inv),
-            _mm256_mul_pd(quad(&sw.u[1], x), inv),
-            _mm256_mul_pd(quad(&sw.u[2], x), inv),
-        ];
-        let h = _mm256_add_pd(
-            _mm256_mul_pd(
-                _mm256_add_pd(_mm256_mul_pd(_mm256_add_pd(_mm256_mul_pd(v(sw.h[3]), x), v(sw.h[2])), x), v(sw.h[1])),
-                x,
-            ),
-            v(sw.h[0]),
-        );
-        let r = _mm256_mul_pd(neg(h), inv);
-        let dx = dot3(l[0], t[0].x, l[1], t[1].x, l[2], t[2].x);
-        let dy = dot3(l[0], t[0].y, l[1], t[1].y, l[2], t[2].y);
-        let dz = dot3(l[0], t[0].z, l[1], t[1].z, l[2], t[2].z);
-        let dd = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), _mm256_mul_pd(dz, dz));
-        let dl = _mm256_sqrt_pd(dd);
-        let dw = _mm256_add_pd(
-            _mm256_add_pd(_mm256_mul_pd(dx, v(w.x)), _mm256_mul_pd(dy, v(w.y))),
-            _mm256_mul_pd(dz, v(w.z)),
-        );
-        let cos = _mm256_div_pd(neg(dw), dl);
-        let denom = _mm256_sub_pd(v(1.0 + g * g), _mm256_mul_pd(v(2.0 * g), cos));
-        let phase = _mm256_div_pd(
-            v(1.0 - g * g),
-            _mm256_mul_pd(_mm256_mul_pd(v(4.0 * std::f64::consts::PI), denom), _mm256_sqrt_pd(denom)),
-        );
-        let abs_inv = _mm256_andnot_pd(v(-0.0), inv);
-        let weight = _mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(v(2.0), dl), abs_inv), phase);
-        let path = _mm256_add_pd(r, _mm256_mul_pd(x, dl));
-        (lanes(weight), lanes(path))
-    }
 }
 
 /// The thesis model on one piece: eq. 3.6 between its ends, in increasing r, with
@@ -194,45 +124,64 @@ pub fn thesis_piece(beam: &Beam, medium: &Medium, p: &Piece) -> Rgb {
 mod tests {
     use super::*;
     use crate::beam::build::tests::{ray_through, tilted_beam};
+    use crate::beam::optics::hg_phase;
     use crate::scene::Model;
     use glam::DVec3;
 
-    /// The AVX2 version (where this CPU has AVX2) and the portable version of
-    /// `weight_and_path` give the same bits, and both agree with `physical_integrand`.
-    #[test]
-    fn both_versions_of_the_nodes_agree() {
-        let medium = Medium {
+    fn medium() -> Medium {
+        Medium {
             model: Model::Physical,
             sigma_s: Rgb::new(0.04, 0.05, 0.06),
             sigma_t: Rgb::new(0.39, 0.12, 0.09),
             phase_g: 0.8,
             irradiance: Rgb::ONE,
-        };
+        }
+    }
+
+    /// The three nodes at once give what the integrand gives at each, bit for bit.
+    #[test]
+    fn nodes_agree_with_the_integrand() {
+        let medium = medium();
         let beam = tilted_beam(0.2);
-        let mut checked = 0;
         for k in 0..50 {
             let at = beam.point([0.2 + 0.01 * k as f64, 0.3, 0.5 - 0.01 * k as f64], 0.1 * k as f64);
             let ray = ray_through(at + DVec3::new(-3.0 + 0.1 * k as f64, 0.7, 2.0), at);
             let sw = Sweep::new(&beam, &ray);
-            let s = [0.1 * k as f64, 0.1 * k as f64 + 0.05, 0.1 * k as f64 + 0.1, 0.1 * k as f64 + 0.05];
-            let (weight, path) = weight_and_path(&beam, &ray, &medium, &sw, s);
-            #[cfg(target_arch = "x86_64")]
-            if std::is_x86_feature_detected!("avx2") {
-                // SAFETY: AVX2 was just detected.
-                let (w2, p2) = unsafe { avx2::weight_and_path(&beam, &ray, &medium, &sw, s) };
-                assert_eq!(weight.map(f64::to_bits), w2.map(f64::to_bits), "ray {k}");
-                assert_eq!(path.map(f64::to_bits), p2.map(f64::to_bits), "ray {k}");
-                checked += 1;
-            }
-            let nodes = integrand_at_nodes(&beam, &ray, &medium, &sw, [s[0], s[1], s[2]]);
-            for (i, f) in nodes.iter().enumerate() {
-                let want = physical_integrand(&beam, &ray, &medium, &sw, s[i]);
-                assert!((*f - want).abs().max_element() <= 1e-12 * want.abs().max_element(), "ray {k}: {f} vs {want}");
+            let s = [0.1 * k as f64, 0.1 * k as f64 + 0.05, 0.1 * k as f64 + 0.1];
+            let nodes = integrand_at_nodes(&beam, &ray, &medium, &sw, s);
+            for (f, &s) in nodes.iter().zip(&s) {
+                assert_eq!(*f, physical_integrand(&beam, &ray, &medium, &sw, s), "ray {k}");
             }
         }
-        #[cfg(target_arch = "x86_64")]
-        if std::is_x86_feature_detected!("avx2") {
-            assert_eq!(checked, 50);
+    }
+
+    /// The f32 weight against the printed formula in f64: 2|d|/|G| times hg_phase, within
+    /// the bound of `weight_f32`'s text.
+    #[test]
+    fn weight_agrees_with_the_phase_function() {
+        for g in [0.0, 0.5, 0.8, 0.924, -0.3] {
+            let consts = PhaseConsts::new(g);
+            let ulps = ((1.0 + g.abs()) / (1.0 - g.abs())).powi(2);
+            let mut worst: f64 = 0.0;
+            for k in 0..200 {
+                let a = k as f64 * 0.0314;
+                // |d| ≤ 1, any angle to w (forward scattering included).
+                let dl = 0.6 + 0.002 * k as f64;
+                let d = DVec3::new(a.cos(), a.sin() * 0.6, a.sin() * 0.8) * dl;
+                let w = DVec3::new(-1.0, 0.0, 0.0);
+                let inv = 0.37;
+                let (wt, l) = weight_f32(
+                    [d.x as f32, d.y as f32, d.z as f32],
+                    [w.x as f32, w.y as f32, w.z as f32],
+                    inv as f32,
+                    &consts,
+                );
+                let want = 2.0 * dl * inv * hg_phase(-d.dot(w) / dl, g);
+                worst = worst.max((wt as f64 - want).abs() / want).max((l as f64 - dl).abs() / dl);
+            }
+            let bound = 8.0 * ulps * f32::EPSILON as f64;
+            assert!(worst < bound, "g = {g}: relative error {worst}, bound {bound}");
+            assert!(worst > 0.0, "g = {g}: exact?");
         }
     }
 }

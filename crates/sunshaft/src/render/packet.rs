@@ -25,8 +25,8 @@ use crate::beam::Beam;
 use crate::beam::intersect::Ray;
 use crate::beam::sweep::{MIN_COS, Viewed};
 use crate::integrate::Medium;
-use crate::integrate::fastexp::exp_lanes;
-use crate::simd::{F4, M4};
+use crate::integrate::sweep::PhaseConsts;
+use crate::simd::{F4, F8, M4};
 
 /// Where the trapezoid rule is within this fraction of Simpson's rule, Simpson's is taken
 /// (the scalar path's constant, `integrate::sweep::SIMPSON_ACCEPT`).
@@ -36,6 +36,8 @@ const SIMPSON_ACCEPT: f64 = 0.01;
 #[derive(Clone, Copy)]
 pub struct Rays4 {
     w: [F4; 3],
+    /// w in f32, twice (lanes 0–3 and 4–7).
+    w8: [F8; 3],
     r_min: F4,
     r_max: F4,
     /// MIN_COS²·|w|² (the conditioning test's scale).
@@ -52,12 +54,14 @@ impl Rays4 {
     pub fn new(rays: &[Ray; 4]) -> Rays4 {
         let [a, b, c, d] = rays;
         let lanes = |x: [f64; 4]| F4::from_array(x);
+        let w = [
+            lanes([a.dir.x, b.dir.x, c.dir.x, d.dir.x]),
+            lanes([a.dir.y, b.dir.y, c.dir.y, d.dir.y]),
+            lanes([a.dir.z, b.dir.z, c.dir.z, d.dir.z]),
+        ];
         Rays4 {
-            w: [
-                lanes([a.dir.x, b.dir.x, c.dir.x, d.dir.x]),
-                lanes([a.dir.y, b.dir.y, c.dir.y, d.dir.y]),
-                lanes([a.dir.z, b.dir.z, c.dir.z, d.dir.z]),
-            ],
+            w,
+            w8: w.map(|w| F8::from_halves(w, w)),
             r_min: lanes([a.r_min, b.r_min, c.r_min, d.r_min]),
             r_max: lanes([a.r_max, b.r_max, c.r_max, d.r_max]),
             scale: lanes(rays.each_ref().map(|r| MIN_COS * MIN_COS * r.dir.length_squared())),
@@ -130,7 +134,8 @@ pub fn beam4(
         let may_vanish = !(f_lo.gt(zero) & f_hi.gt(zero) | f_lo.lt(zero) & f_hi.lt(zero)) | extremum_inside;
         let disc = b * b - v(4.0) * c * a;
         let q = v(-0.5) * (b + disc.max(zero).sqrt().copysign(b));
-        let (x0, x1) = (q / c, a / q);
+        let inv_qc = v(1.0) / (q * c);
+        let (x0, x1) = (q * q * inv_qc, a * c * inv_qc);
         let linear = c.eq(zero);
         // Only a beam whose vertex directions are parallel has c2 = 0: skip the division
         // where no lane needs it.
@@ -154,8 +159,7 @@ pub fn beam4(
     let [n0, n1, n2] = beam.c_len;
     let c = |i: usize, m: usize| v(beam.c[m][i]);
     // Conditioning::ill.
-    let ill = |s: F4| {
-        let gs = quad(&g, s);
+    let ill = |s: F4, gs: F4| {
         let bound = (v(n2) * s + v(n1)) * s + v(n0);
         let g2 = gs * gs;
         let (x, y, z) = (
@@ -175,7 +179,8 @@ pub fn beam4(
         for &y in &roots[i + 1..count] {
             let narrow = (x - y).abs().le(eps);
             if narrow.bits() != 0 {
-                slow = slow | narrow & ill(v(0.5) * (x + y));
+                let m = v(0.5) * (x + y);
+                slow = slow | narrow & ill(m, quad(&g, m));
             }
         }
     }
@@ -208,17 +213,21 @@ pub fn beam4(
     let (sa, sb) = (pos.select(a_pos, a_neg), pos.select(b_pos, b_neg));
     // An inside stretch no longer than `tiny` is dropped (as pieces_on does).
     let inside = (pos | neg) & (sb - sa).gt(v(1e-13 * (1.0 + beam.s_max)));
-    // add_interval: the conditioning at both ends and the middle.
+    // add_interval: the conditioning at both ends and the middle; G and 1/G there serve
+    // r and the integrand too.
     let mid = v(0.5) * (sa + sb);
-    slow = slow | inside & (ill(sa) | ill(mid) | ill(sb));
+    let nodes = [sa, mid, sb];
+    let gn = nodes.map(|x| quad(&g, x));
+    slow = slow | inside & (ill(sa, gn[0]) | ill(mid, gn[1]) | ill(sb, gn[2]));
     // interval: the fold band.
     slow = slow | inside & sa.max(v(beam.s_fold)).le(sb.min(v(beam.s_fold_end)));
-    // clip: r at the ends, inside the ray's range.
-    let r_at = |s: F4| {
-        let e = (((zero * s + v(h[3])) * s + v(h[2])) * s + v(h[1])) * s + v(h[0]);
-        -e / quad(&g, s)
-    };
-    let (r0, r1) = (r_at(sa), r_at(sb));
+    // clip: r at the ends (Sweep::r_at), inside the ray's range.
+    let inv = gn.map(|g| v(1.0) / g);
+    let r = [0, 1, 2].map(|i| {
+        let x = nodes[i];
+        -(((v(h[3]) * x + v(h[2])) * x + v(h[1])) * x + v(h[0])) * inv[i]
+    });
+    let (r0, r1) = (r[0], r[2]);
     slow = slow | inside & !(r0.is_finite() & r1.is_finite());
     let overlaps = r0.max(r1).gt(rays.r_min) & r0.min(r1).lt(rays.r_max);
     for limit in [rays.r_min, rays.r_max] {
@@ -228,40 +237,47 @@ pub fn beam4(
     let mut value = [[0.0; 4]; 3];
     if physical && piece.bits() != 0 {
         // physical_piece: Simpson's rule on the nodes, checked against the trapezoid rule.
-        let t = &beam.t;
-        let gph = medium.phase_g;
-        let (w, path) = {
-            let node = |x: F4| {
-                // weight_and_path, lane = ray.
-                let inv = v(1.0) / quad(&g, x);
-                let l = [quad(&u[0], x) * inv, quad(&u[1], x) * inv, quad(&u[2], x) * inv];
-                let r = -(((v(h[3]) * x + v(h[2])) * x + v(h[1])) * x + v(h[0])) * inv;
-                let dot3 = |a: f64, b: f64, c: f64| (l[0] * v(a) + l[1] * v(b)) + l[2] * v(c);
-                let (dx, dy, dz) =
-                    (dot3(t[0].x, t[1].x, t[2].x), dot3(t[0].y, t[1].y, t[2].y), dot3(t[0].z, t[1].z, t[2].z));
-                let dl = ((dx * dx + dy * dy) + dz * dz).sqrt();
-                let cos = -((dx * wx + dy * wy) + dz * wz) / dl;
-                let denom = v(1.0 + gph * gph) - v(2.0 * gph) * cos;
-                let phase = v(1.0 - gph * gph) / ((v(4.0 * std::f64::consts::PI) * denom) * denom.sqrt());
-                ((v(2.0) * dl) * inv.abs() * phase, r + x * dl)
-            };
-            let (a, m, b) = (node(sa), node(mid), node(sb));
-            ([a.0, m.0, b.0], [a.1, m.1, b.1])
+        // weight_and_path, lane = ray: λ and r in f64, the weight in f32 with nodes a and m
+        // in one register of eight lanes, node b (twice) in another.
+        let l = [0, 1, 2].map(|i| [0, 1, 2].map(|k| quad(&u[k], nodes[i]) * inv[i]));
+        let pair = |i: usize, j: usize, f: &dyn Fn(usize) -> F4| F8::from_halves(f(i), f(j));
+        let tf = |i: usize, c: usize| F8::splat(beam.t[i][c] as f32);
+        let weight_at = |i: usize, j: usize| {
+            let lk = |k: usize| pair(i, j, &|n| l[n][k]);
+            let (l0, l1, l2) = (lk(0), lk(1), lk(2));
+            let d = [0, 1, 2].map(|c| (l0 * tf(0, c) + l1 * tf(1, c)) + l2 * tf(2, c));
+            let w = &rays.w8;
+            let dl = ((d[0] * d[0] + d[1] * d[1]) + d[2] * d[2]).sqrt();
+            let dw = (d[0] * w[0] + d[1] * w[1]) + d[2] * w[2];
+            let k = PhaseConsts::new(medium.phase_g).k;
+            let q = dl / (F8::splat(k[0]) * dl + F8::splat(k[1]) * dw);
+            let inv_abs = pair(i, j, &|n| inv[n].abs());
+            (((((F8::splat(k[2]) * inv_abs) * dl) * q) * q.sqrt()).halves(), dl.halves())
         };
+        let ((wa, wm), (dla, dlm)) = weight_at(0, 1);
+        let ((wb, _), (dlb, _)) = weight_at(2, 2);
+        let weight = [wa, wm, wb];
+        let path = [r[0] + sa * dla, r[1] + mid * dlm, r[2] + sb * dlb];
+        let (amplitude, sigma) = (medium.sigma_s * beam.flux, medium.sigma_t);
+        let (amp, sig) = ([amplitude.x, amplitude.y, amplitude.z], [sigma.x, sigma.y, sigma.z]);
+        // The attenuations (integrand_at_nodes: the exponent in f64, then f32 lanes): nodes
+        // a and m of each channel in one register, node b of two channels in another.
+        let arg = |c: usize, i: usize| -v(sig[c]) * path[i];
+        let att = [0, 1, 2].map(|c| F8::from_halves(arg(c, 0), arg(c, 1)).exp().halves());
+        let (b01, b22) = (
+            F8::from_halves(arg(0, 2), arg(1, 2)).exp().halves(),
+            F8::from_halves(arg(2, 2), arg(2, 2)).exp().halves(),
+        );
+        let att_b = [b01.0, b01.1, b22.0];
         let len = sb - sa;
-        let amplitude = medium.sigma_s * beam.flux;
-        let sigma = medium.sigma_t;
         let mut accept = piece;
-        for (ch, (amp, sig)) in
-            [(amplitude.x, sigma.x), (amplitude.y, sigma.y), (amplitude.z, sigma.z)].into_iter().enumerate()
-        {
-            // The attenuation in f32 lanes, as integrand_at_nodes has it.
-            let f = |i: usize| (v(amp) * w[i]) * (-v(sig) * path[i]).map_f32(exp_lanes);
-            let (fa, fm, fb) = (f(0), f(1), f(2));
+        for c in 0..3 {
+            let f = |i: usize, e: F4| (v(amp[c]) * weight[i]) * e;
+            let (fa, fm, fb) = (f(0, att[c].0), f(1, att[c].1), f(2, att_b[c]));
             let simpson = ((fa + v(4.0) * fm) + fb) * (len / v(6.0));
             let trapezoid = (fa + fb) * (v(0.5) * len);
             accept = accept & (simpson - trapezoid).abs().le(v(SIMPSON_ACCEPT) * simpson.abs()) & simpson.is_finite();
-            value[ch] = simpson.to_array();
+            value[c] = simpson.to_array();
         }
         slow = slow | piece & !accept;
         piece = piece & accept;
