@@ -46,6 +46,9 @@ pub struct Query {
     ray_id: u32,
     hits: Vec<Candidate>,
     hits4: Vec<Candidate4>,
+    /// The segment boxes that the rays of the current tile may meet ([`Accel::begin_tile`]).
+    tile: Vec<u32>,
+    in_tile: bool,
 }
 
 impl Query {
@@ -105,6 +108,21 @@ impl Accel {
         &q.hits
     }
 
+    /// Prepares `q` for packets of rays among `rays` (a tile of pixels from one origin):
+    /// [`Accel::candidates4`] then tests only the segment boxes that some of `rays` may meet
+    /// instead of walking the hierarchy for every packet (the same candidates).
+    pub fn begin_tile(&self, rays: &[Ray], q: &mut Query) {
+        q.in_tile = match self {
+            Accel::Bvh(bvh) => bvh.frustum(rays, &mut q.tile),
+            Accel::None(_) => false,
+        };
+    }
+
+    /// Ends [`Accel::begin_tile`]: packets walk the hierarchy again.
+    pub fn end_tile(&self, q: &mut Query) {
+        q.in_tile = false;
+    }
+
     /// The beams that the first `n` (1 to 4) of `rays` may cross, without repeats: the union
     /// of [`Accel::candidates`] of each, with each ray's own s-range in its lane.
     #[inline(always)]
@@ -121,7 +139,7 @@ impl Accel {
             Accel::Bvh(bvh) => {
                 let id = q.next_id(bvh.beam_count());
                 let (stamp, slot, hits) = (&mut q.stamp, &mut q.slot, &mut q.hits4);
-                bvh.traverse4(rays, n, |mask, beam, s0, s1| {
+                let merge = |mask: u32, beam: u32, s0: f32, s1: f32| {
                     let b = beam as usize;
                     let m = on(mask);
                     if stamp[b] != id {
@@ -136,7 +154,12 @@ impl Accel {
                         c.s_lo = Vec4::select(m, c.s_lo.min(Vec4::splat(s0)), c.s_lo);
                         c.s_hi = Vec4::select(m, c.s_hi.max(Vec4::splat(s1)), c.s_hi);
                     }
-                });
+                };
+                if q.in_tile {
+                    bvh.scan4(&q.tile, rays, n, merge);
+                } else {
+                    bvh.traverse4(rays, n, merge);
+                }
             }
         }
         &q.hits4

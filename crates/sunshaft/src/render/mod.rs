@@ -32,6 +32,8 @@ pub struct Tracer {
     /// the current ray.
     swept: Vec<(Sweep, Edges, std::ops::Range<usize>)>,
     pieces: Vec<Piece>,
+    /// The rays of the current tile.
+    tile_rays: Vec<Ray>,
     /// What the rays traced so far cost (for the benchmarks).
     pub totals: RayTotals,
 }
@@ -322,41 +324,53 @@ fn render_tile(
         }
         return;
     }
-    // Blocks of 2×2 pixels, one ray each per sample (fewer at the tile's edges).
+    // Per sample: the tile's segment list (`Accel::begin_tile`), then blocks of 2×2
+    // pixels, one ray each (fewer at the tile's edges).
     let tw = x1 - x0;
     px.clear();
     px.resize(tw * (y1 - y0), Rgb::ZERO);
-    let mut j = y0;
-    while j < y1 {
-        let mut i = x0;
-        while i < x1 {
-            let mut at = [(i, j); 4];
-            let mut n = 0;
-            for (a, b) in [(i, j), (i + 1, j), (i, j + 1), (i + 1, j + 1)] {
-                if a < x1 && b < y1 {
-                    at[n] = (a, b);
-                    n += 1;
-                }
+    for &(da, db) in offsets {
+        let mut rays = std::mem::take(&mut tracer.tile_rays);
+        rays.clear();
+        for j in y0..y1 {
+            for i in x0..x1 {
+                rays.push(scene.ray(scene.camera.direction(i, j, da, db)));
             }
-            let mut sum = [Rgb::ZERO; 4];
-            for &(da, db) in offsets {
-                let mut rays = [scene.ray(scene.camera.direction(at[0].0, at[0].1, da, db)); 4];
+        }
+        scene.accel.begin_tile(&rays, &mut tracer.query);
+        let mut j = y0;
+        while j < y1 {
+            let mut i = x0;
+            while i < x1 {
+                let mut at = [(i, j); 4];
+                let mut n = 0;
+                for (a, b) in [(i, j), (i + 1, j), (i, j + 1), (i + 1, j + 1)] {
+                    if a < x1 && b < y1 {
+                        at[n] = (a, b);
+                        n += 1;
+                    }
+                }
+                let index = |(a, b): (usize, usize)| (b - y0) * tw + a - x0;
+                let mut packet = [rays[index(at[0])]; 4];
                 for k in 1..n {
-                    rays[k] = scene.ray(scene.camera.direction(at[k].0, at[k].1, da, db));
+                    packet[k] = rays[index(at[k])];
                 }
                 let mut sample = [Rgb::ZERO; 4];
-                let stats = tracer.trace4(scene, &rays, n, |lane, _, c| sample[lane] += c.value);
+                let stats = tracer.trace4(scene, &packet, n, |lane, _, c| sample[lane] += c.value);
                 for k in 0..n {
-                    sum[k] += sample[k];
+                    px[index(at[k])] += sample[k];
                     tracer.totals.add(&RayTotals::ray(&stats[k]));
                 }
+                i += 2;
             }
-            for k in 0..n {
-                px[(at[k].1 - y0) * tw + at[k].0 - x0] = sum[k] / offsets.len() as f64;
-            }
-            i += 2;
+            j += 2;
         }
-        j += 2;
+        scene.accel.end_tile(&mut tracer.query);
+        tracer.tile_rays = rays;
+    }
+    let n = offsets.len() as f64;
+    for p in px.iter_mut() {
+        *p /= n;
     }
 }
 
