@@ -162,12 +162,17 @@ pub fn beam4(
     let ill = |s: F4, gs: F4| {
         let bound = (v(n2) * s + v(n1)) * s + v(n0);
         let g2 = gs * gs;
+        let maybe = g2.lt(rays.scale * bound * bound);
+        if maybe.bits() == 0 {
+            // Settled by the bound in every lane (nearly always): no cross product.
+            return maybe;
+        }
         let (x, y, z) = (
             c(0, 0) + s * (c(0, 1) + s * c(0, 2)),
             c(1, 0) + s * (c(1, 1) + s * c(1, 2)),
             c(2, 0) + s * (c(2, 1) + s * c(2, 2)),
         );
-        g2.lt(rays.scale * bound * bound) & g2.lt(rays.scale * ((x * x + y * y) + z * z))
+        maybe & g2.lt(rays.scale * ((x * x + y * y) + z * z))
     };
     slow = slow | (s_hi - s_lo).le(eps);
     let roots = [ra[0], ra[1], ra[2], rb[0], rb[1], rb[2]];
@@ -197,8 +202,9 @@ pub fn beam4(
             gaps[k] = ((same & two).select(ra[k], inf), (same & two).select(rb[k], inf));
         }
         // Cut out the gaps; a gap strictly inside leaves two intervals (→ scalar path).
+        // Without two roots in any lane all gaps are empty, and cutting them changes nothing.
         let mut split = M4::none();
-        for (ga, gb) in gaps {
+        for (ga, gb) in gaps.into_iter().take(if count == 6 { 3 } else { 0 }) {
             let (l_hi, r_lo) = (hi.min(ga), lo.max(gb));
             let (left, right) = (lo.lt(l_hi), r_lo.lt(hi));
             split = split | left & right;
@@ -213,6 +219,11 @@ pub fn beam4(
     let (sa, sb) = (pos.select(a_pos, a_neg), pos.select(b_pos, b_neg));
     // An inside stretch no longer than `tiny` is dropped (as pieces_on does).
     let inside = (pos | neg) & (sb - sa).gt(v(1e-13 * (1.0 + beam.s_max)));
+    if (inside & active).bits() == 0 {
+        // No ray is in the beam (a third of the calls): nothing more to find.
+        let none = [0.0; 4];
+        return Beam4 { pieces: 0, slow: (active & slow).bits(), s0: none, s1: none, r0: none, r1: none, value: [none; 3] };
+    }
     // add_interval: the conditioning at both ends and the middle; G and 1/G there serve
     // r and the integrand too.
     let mid = v(0.5) * (sa + sb);
