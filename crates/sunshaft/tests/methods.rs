@@ -220,3 +220,48 @@ fn packets_equal_one_ray_at_a_time() {
         eprintln!("{model}: {crossings} crossings, {handed} of {tests} beam tests handed over");
     }
 }
+
+/// The renderer finds a packet's candidates in its tile's list of segment boxes
+/// (`Accel::begin_tile`) instead of walking the BVH: the same beams, lanes and s-ranges as
+/// the walk, and in each lane exactly the single ray's candidates.
+#[test]
+fn tile_lists_give_the_same_candidates() {
+    use sunshaft::accel::{Candidate4, Query};
+    let scene = wavy_scene(&[]);
+    let (mut walk, mut listed, mut single) = (Query::default(), Query::default(), Query::default());
+    let mut packets = 0;
+    for (x0, y0) in [(0, 0), (16, 8), (40, 20)] {
+        let (x1, y1) = ((x0 + 8).min(48), (y0 + 7).min(27));
+        let at = |i: usize, j: usize| scene.ray(scene.camera.direction(i, j, 0.5, 0.5));
+        let tile: Vec<_> = (y0..y1).flat_map(|j| (x0..x1).map(move |i| (i, j))).map(|(i, j)| at(i, j)).collect();
+        scene.accel.begin_tile(&tile, &mut listed);
+        for j in (y0..y1).step_by(2) {
+            for i in (x0..x1).step_by(2) {
+                let rays = [at(i, j), at(i + 1, j), at(i, j + 1), at(i + 1, j + 1)];
+                let n = if j + 1 < y1 { 4 } else { 2 };
+                let sorted = |c: &[Candidate4]| {
+                    let mut v = c.to_vec();
+                    v.sort_by_key(|c| c.beam);
+                    v
+                };
+                let a = sorted(scene.accel.candidates4(&rays, n, &mut walk));
+                let b = sorted(scene.accel.candidates4(&rays, n, &mut listed));
+                assert_eq!(a, b, "tile at ({x0}, {y0}), packet at ({i}, {j})");
+                for (lane, ray) in rays.iter().enumerate().take(n) {
+                    let mut one: Vec<_> = scene.accel.candidates(ray, &mut single).to_vec();
+                    one.sort_by_key(|c| c.beam);
+                    let mine: Vec<_> = b
+                        .iter()
+                        .filter(|c| c.lanes >> lane & 1 == 1)
+                        .map(|c| (c.beam, c.s_lo[lane] as f64, c.s_hi[lane] as f64))
+                        .collect();
+                    let want: Vec<_> = one.iter().map(|c| (c.beam, c.s_lo, c.s_hi)).collect();
+                    assert_eq!(mine, want, "packet at ({i}, {j}), lane {lane}");
+                }
+                packets += 1;
+            }
+        }
+        scene.accel.end_tile(&mut listed);
+    }
+    assert!(packets > 20, "{packets} packets");
+}

@@ -37,6 +37,11 @@ pub struct Candidate4 {
     pub s_hi: Vec4,
 }
 
+/// The longest tile list that packets scan ([`Accel::begin_tile`]): a packet's own walk
+/// meets ≈ 300 boxes on the production frame, where a 16×16 tile's list holds ≈ 1,000 at
+/// 640×360 (scanning it: −4% against the walk) and far more on small images.
+pub const MAX_TILE_LIST: usize = 1536;
+
 /// Per-thread query state: the beams found so far for the current ray (or rays).
 #[derive(Debug, Default)]
 pub struct Query {
@@ -111,9 +116,13 @@ impl Accel {
     /// Prepares `q` for packets of rays among `rays` (a tile of pixels from one origin):
     /// [`Accel::candidates4`] then tests only the segment boxes that some of `rays` may meet
     /// instead of walking the hierarchy for every packet (the same candidates).
+    ///
+    /// A tile that spans a wide angle (a small image) meets so many boxes that testing them
+    /// all for every packet costs more than the walk; above [`MAX_TILE_LIST`] boxes the
+    /// packets walk the hierarchy.
     pub fn begin_tile(&self, rays: &[Ray], q: &mut Query) {
         q.in_tile = match self {
-            Accel::Bvh(bvh) => bvh.frustum(rays, &mut q.tile),
+            Accel::Bvh(bvh) => bvh.frustum(rays, &mut q.tile) && q.tile.len() <= MAX_TILE_LIST,
             Accel::None(_) => false,
         };
     }

@@ -1,9 +1,14 @@
 //! Rendering: tiles of pixels in parallel (rayon), each pixel the average of its samples,
 //! each sample the sum over the beams its ray crosses.
 //!
-//! A camera ray goes through three passes over its candidate beams ([`Tracer::trace`]:
-//! edge roots, pieces, integrals), and the whole ray path is compiled for the baseline
-//! x86-64 and for AVX2, chosen at run time (`render_tile`, [`simd_path`]).
+//! Where the CPU has AVX2, camera rays go four at a time (2×2 pixels, [`Tracer::trace4`]):
+//! each tile first lists the BVH segment boxes its rays may meet (`Accel::begin_tile`), each
+//! packet finds the union of its four rays' candidate beams in that list, and the kernel
+//! [`packet::beam4`] settles each beam for all four rays in SIMD lanes, leaving the rare
+//! hard cases (folds, clipping, near-degenerate sweeps) to the scalar path, with the same
+//! bits either way. Otherwise a camera ray goes through three passes over its candidates
+//! ([`Tracer::trace`]: edge roots, pieces, integrals). The whole ray path is compiled for the
+//! baseline x86-64 and for AVX2, chosen at run time (`render_tile`, [`simd_path`]).
 
 #[cfg(target_arch = "x86_64")]
 pub mod packet;

@@ -222,7 +222,15 @@ pub fn beam4(
     if (inside & active).bits() == 0 {
         // No ray is in the beam (a third of the calls): nothing more to find.
         let none = [0.0; 4];
-        return Beam4 { pieces: 0, slow: (active & slow).bits(), s0: none, s1: none, r0: none, r1: none, value: [none; 3] };
+        return Beam4 {
+            pieces: 0,
+            slow: (active & slow).bits(),
+            s0: none,
+            s1: none,
+            r0: none,
+            r1: none,
+            value: [none; 3],
+        };
     }
     // add_interval: the conditioning at both ends and the middle; G and 1/G there serve
     // r and the integrand too.
