@@ -69,8 +69,8 @@ const fn series_coefficients(shift: f64) -> [f64; 16] {
     c
 }
 
-const SERIES_G1: [f64; 16] = series_coefficients(1.0);
-const SERIES_G2: [f64; 16] = series_coefficients(2.0);
+pub(crate) const SERIES_G1: [f64; 16] = series_coefficients(1.0);
+pub(crate) const SERIES_G2: [f64; 16] = series_coefficients(2.0);
 
 /// The thesis model on one stretch. Each preimage branch runs continuously from r1 = a to
 /// r2 = b (the count is constant on a stretch and branches never cross), so the branches at

@@ -203,7 +203,7 @@ impl Tracer {
                 bits &= bits - 1;
                 let (s0, s1, r0, r1) = (out.s0[lane], out.s1[lane], out.r0[lane], out.r1[lane]);
                 let p = Piece { s0, s1, r0, r1, fold0: false, fold1: false };
-                let value = if physical {
+                let value = if out.valued >> lane & 1 == 1 {
                     Rgb::new(out.value[0][lane], out.value[1][lane], out.value[2][lane])
                 } else {
                     thesis_piece(beam, &scene.medium, &p)

@@ -81,8 +81,11 @@ pub struct Beam4 {
     pub s1: [f64; 4],
     pub r0: [f64; 4],
     pub r1: [f64; 4],
-    /// Its value in the physical model (red, green, blue; not computed for the thesis model).
+    /// Its value (red, green, blue) where `valued` has the lane: every piece in the physical
+    /// model; in the thesis model those whose bM is small in every channel (eq. 3.6 by its
+    /// series), the others are left to `integrate::sweep::thesis_piece`.
     pub value: [[f64; 4]; 3],
+    pub valued: u32,
 }
 
 /// Quadratic c0 + c1 x + c2 x², in Horner's order.
@@ -224,6 +227,7 @@ pub fn beam4(
         let none = [0.0; 4];
         return Beam4 {
             pieces: 0,
+            valued: 0,
             slow: (active & slow).bits(),
             s0: none,
             s1: none,
@@ -301,7 +305,17 @@ pub fn beam4(
         slow = slow | piece & !accept;
         piece = piece & accept;
     }
+    let valued = if physical {
+        piece.bits()
+    } else if piece.bits() != 0 {
+        let (v3, small) = thesis(beam, medium, [sa, sb, r0, r1]);
+        value = v3;
+        (piece & small).bits()
+    } else {
+        0
+    };
     Beam4 {
+        valued,
         pieces: piece.bits(),
         slow: (active & slow).bits(),
         s0: sa.to_array(),
@@ -310,4 +324,42 @@ pub fn beam4(
         r1: r1.to_array(),
         value,
     }
+}
+
+/// The thesis model on each lane's piece [s0, s1] (r from r0 to r1): `thesis_piece` and
+/// eq. 3.6 (`integrate::thesis::eq_3_6`) lane = ray, the same operations, for the lanes where
+/// every channel's bM is below 0.5 (its series; the mask says which).
+#[inline]
+#[target_feature(enable = "avx2")]
+fn thesis(beam: &Beam, medium: &Medium, [s0, s1, r0, r1]: [F4; 4]) -> ([[f64; 4]; 3], M4) {
+    use crate::integrate::thesis::{SERIES_G1, SERIES_G2};
+    let v = F4::splat;
+    // In increasing r.
+    let forward = r0.le(r1);
+    let (ra, sa, rb, sb) =
+        (forward.select(r0, r1), forward.select(s0, s1), forward.select(r1, r0), forward.select(s1, s0));
+    // |A_s| / |A_c(s)| = area / (0.5 |e1 × e2(s)|).
+    let ratio = |s: F4| {
+        let c = |i: usize| v(beam.c[0][i]) + s * (v(beam.c[1][i]) + s * v(beam.c[2][i]));
+        let (x, y, z) = (c(0), c(1), c(2));
+        v(beam.area) / (v(0.5) * ((x * x + y * y) + z * z).sqrt())
+    };
+    let (qa, qb) = (ratio(sa), ratio(sb));
+    let m = ((rb - ra) + sb) - sa;
+    let (e, b) = (medium.irradiance, medium.sigma_t);
+    let (e, b) = ([e.x, e.y, e.z], [b.x, b.y, b.z]);
+    let k = b.map(|b| v(b) * m);
+    let small = k[0].abs().lt(v(0.5)) & k[1].abs().lt(v(0.5)) & k[2].abs().lt(v(0.5));
+    let series = |k: F4, c: &[f64; 16]| c.iter().rev().fold(v(0.0), |acc, &cn| acc * -k + v(cn));
+    // The attenuation to the entry, e^{−b(r1+s1)}, in f32 lanes (exp_rgb).
+    let arg = |c: usize| -v(b[c]) * (ra + sa);
+    let (a01, a22) = (F8::from_halves(arg(0), arg(1)).exp().halves(), F8::from_halves(arg(2), arg(2)).exp().halves());
+    let att = [a01.0, a01.1, a22.0];
+    let mut out = [[0.0; 4]; 3];
+    for c in 0..3 {
+        let (l1, l2) = (v(e[c]) * qa, v(e[c]) * qb);
+        let (g1, g2) = (series(k[c], &SERIES_G1), series(k[c], &SERIES_G2));
+        out[c] = ((((rb - ra) * v(b[c])) * att[c]) * (l1 * g1 + (l2 - l1) * g2)).to_array();
+    }
+    (out, small)
 }
