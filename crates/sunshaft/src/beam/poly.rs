@@ -183,6 +183,36 @@ pub fn turning_quartic(h: &[f64; 4], g: &[f64; 3]) -> [f64; 5] {
     std::array::from_fn(|k| a[k] - b[k])
 }
 
+/// Whether H/G surely does not turn on [lo, hi]: a cheap test before the roots of
+/// [`turning_quartic`]. With T = H'G − HG' = t0 + … + t4 s⁴ (t0 = h1g0 − h0g1,
+/// t1 = 2(h2g0 − h0g2), t2 = h2g1 + 3h3g0 − h1g2, t3 = 2h3g1, t4 = h3g2) expanded about the
+/// middle m, T(m + x) = Σ d_j x^j, T has no root where |x| ≤ w = (hi − lo)/2 if
+/// |d0| > Σ_{j≥1} |d_j| w^j; a margin of 10⁻¹³ of the terms' size keeps rounding (here and
+/// in the quartic the root finder is given) from mattering. Most beams' fold bands are far
+/// wider than where a ray's chord actually turns (≈ 2% of the chords that meet a band turn),
+/// so this settles most of them; the four-ray kernel repeats it operation by operation.
+#[inline]
+pub fn surely_monotone(h: &[f64; 4], g: &[f64; 3], lo: f64, hi: f64) -> bool {
+    let t = [
+        h[1] * g[0] - h[0] * g[1],
+        2.0 * (h[2] * g[0] - h[0] * g[2]),
+        (h[2] * g[1] + 3.0 * (h[3] * g[0])) - h[1] * g[2],
+        2.0 * (h[3] * g[1]),
+        h[3] * g[2],
+    ];
+    let (m, w) = (0.5 * (lo + hi), 0.5 * (hi - lo));
+    let mut d = t;
+    for i in 0..4 {
+        for j in (i..4).rev() {
+            d[j] += m * d[j + 1];
+        }
+    }
+    let x = lo.abs().max(hi.abs());
+    let size = (((t[4].abs() * x + t[3].abs()) * x + t[2].abs()) * x + t[1].abs()) * x + t[0].abs();
+    let bound = (((d[4].abs() * w + d[3].abs()) * w + d[2].abs()) * w + d[1].abs()) * w;
+    d[0].abs() > bound + 1e-13 * size
+}
+
 /// The root of a polynomial that is monotone on [a, b], if f(a) and f(b) bracket zero.
 fn bracketed(c: &[f64], mut a: f64, fa: f64, mut b: f64, fb: f64, out: &mut Roots) {
     if fa == 0.0 {
@@ -280,6 +310,37 @@ pub fn mul(a: &[f64], b: &[f64]) -> [f64; MAX_DEGREE + 1] {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Where `surely_monotone` says so, the turning quartic has no root in the interval
+    /// (by the root finder and by dense sampling), and it says so for most intervals that
+    /// stay clear of the roots.
+    #[test]
+    fn surely_monotone_never_hides_a_turn() {
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut rand = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let (mut said, mut clear) = (0, 0);
+        for _ in 0..20_000 {
+            let h = [rand() * 50.0, rand() * 10.0, rand(), rand() * 0.01];
+            let g = [rand() * 5.0, rand(), rand() * 0.05];
+            let lo = 5.0 + 20.0 * rand();
+            let hi = lo + 4.0 * (rand() + 1.0);
+            let t = turning_quartic(&h, &g);
+            let roots = roots_in(&t, lo, hi);
+            let sampled = (0..=400).map(|k| eval(&t, lo + (hi - lo) * k as f64 / 400.0)).collect::<Vec<_>>();
+            let sign_change = sampled.windows(2).any(|p| (p[0] < 0.0) != (p[1] < 0.0));
+            if surely_monotone(&h, &g, lo, hi) {
+                said += 1;
+                assert!(roots.as_slice().is_empty() && !sign_change, "h {h:?} g {g:?} on [{lo}, {hi}]: {roots:?}");
+            }
+            clear += roots.as_slice().is_empty() as usize;
+        }
+        assert!(said * 2 > clear, "said monotone {said} times of {clear} root-free intervals");
+    }
 
     fn from_roots(rs: &[f64], scale: f64) -> Vec<f64> {
         let mut c = vec![scale];

@@ -313,7 +313,7 @@ fn add_interval(beam: &Beam, ray: &Ray, sw: &Sweep, a: f64, b: f64, cond: &Condi
 fn interval(beam: &Beam, ray: &Ray, sw: &Sweep, a: f64, b: f64, out: &mut Vec<Piece>) {
     let (lo, hi) = (a.max(beam.s_fold), b.min(beam.s_fold_end));
     let mut turns = poly::Roots::default();
-    if lo <= hi {
+    if lo <= hi && !poly::surely_monotone(&sw.h, &sw.g, lo, hi) {
         turns = poly::roots_in(&poly::turning_quartic(&sw.h, &sw.g), lo, hi);
     }
     let mut s0 = a;

@@ -242,8 +242,12 @@ pub fn beam4(
     let nodes = [sa, mid, sb];
     let gn = nodes.map(|x| quad(&g, x));
     slow = slow | inside & (ill(sa, gn[0]) | ill(mid, gn[1]) | ill(sb, gn[2]));
-    // interval: the fold band.
-    slow = slow | inside & sa.max(v(beam.s_fold)).le(sb.min(v(beam.s_fold_end)));
+    // interval: the fold band, where the chord may turn back, unless surely not.
+    let (fold_lo, fold_hi) = (sa.max(v(beam.s_fold)), sb.min(v(beam.s_fold_end)));
+    let band = inside & fold_lo.le(fold_hi);
+    if band.bits() != 0 {
+        slow = slow | band & !surely_monotone(&h, &g, fold_lo, fold_hi);
+    }
     // clip: r at the ends (Sweep::r_at), inside the ray's range.
     let inv = gn.map(|g| v(1.0) / g);
     let r = [0, 1, 2].map(|i| {
@@ -362,4 +366,29 @@ fn thesis(beam: &Beam, medium: &Medium, [s0, s1, r0, r1]: [F4; 4]) -> ([[f64; 4]
         out[c] = ((((rb - ra) * v(b[c])) * att[c]) * (l1 * g1 + (l2 - l1) * g2)).to_array();
     }
     (out, small)
+}
+
+/// `poly::surely_monotone`, lane = ray (the same operations).
+#[inline]
+#[target_feature(enable = "avx2")]
+fn surely_monotone(h: &[f64; 4], g: &[F4; 3], lo: F4, hi: F4) -> M4 {
+    let v = F4::splat;
+    let t = [
+        v(h[1]) * g[0] - v(h[0]) * g[1],
+        v(2.0) * (v(h[2]) * g[0] - v(h[0]) * g[2]),
+        (v(h[2]) * g[1] + v(3.0) * (v(h[3]) * g[0])) - v(h[1]) * g[2],
+        v(2.0) * (v(h[3]) * g[1]),
+        v(h[3]) * g[2],
+    ];
+    let (m, w) = (v(0.5) * (lo + hi), v(0.5) * (hi - lo));
+    let mut d = t;
+    for i in 0..4 {
+        for j in (i..4).rev() {
+            d[j] = d[j] + m * d[j + 1];
+        }
+    }
+    let x = lo.abs().max(hi.abs());
+    let size = (((t[4].abs() * x + t[3].abs()) * x + t[2].abs()) * x + t[1].abs()) * x + t[0].abs();
+    let bound = (((d[4].abs() * w + d[3].abs()) * w + d[2].abs()) * w + d[1].abs()) * w;
+    d[0].abs().gt(bound + v(1e-13) * size)
 }
