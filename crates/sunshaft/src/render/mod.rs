@@ -188,7 +188,13 @@ impl Tracer {
         // `beam4` are compiled for.
         let lanes = unsafe { packet::Rays4::new(rays) };
         let cands = scene.accel.candidates4(rays, n, &mut self.query);
-        for c in cands {
+        for (i, c) in cands.iter().enumerate() {
+            // The beam data of the candidate four ahead, into the cache while this one runs
+            // (the beams of a tile overflow L2).
+            if let Some(ahead) = cands.get(i + 4) {
+                prefetch(&scene.views[ahead.beam as usize]);
+                prefetch(&scene.beams[ahead.beam as usize]);
+            }
             let b = c.beam as usize;
             let beam = &scene.beams[b];
             // SAFETY: as above.
@@ -376,6 +382,20 @@ fn render_tile(
     let n = offsets.len() as f64;
     for p in px.iter_mut() {
         *p /= n;
+    }
+}
+
+/// Asks the CPU to bring the cache lines of `x` closer (a hint: no effect on results).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn prefetch<T>(x: &T) {
+    use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+    let p = (x as *const T).cast::<i8>();
+    for line in 0..std::mem::size_of::<T>().div_ceil(64) {
+        // SAFETY: a prefetch never faults and reads nothing into the program; the address
+        // stays within (or one line past the start of the last line of) `x`, computed
+        // with wrapping arithmetic.
+        unsafe { _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(64 * line)) };
     }
 }
 
