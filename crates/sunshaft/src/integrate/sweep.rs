@@ -20,7 +20,7 @@ use glam::Vec4;
 /// Where the trapezoid rule is within this fraction of Simpson's rule, Simpson's is taken
 /// (as for the chords in r, see `SIMPSON_ACCEPT` there): the integrand in s is smooth and a
 /// piece is short next to the scales on which it varies.
-const SIMPSON_ACCEPT: f64 = 0.01;
+pub(crate) const SIMPSON_ACCEPT: f64 = 0.01;
 
 /// The physical model's integrand in s (module text), at one depth.
 #[inline]

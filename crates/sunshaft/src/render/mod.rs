@@ -5,8 +5,8 @@
 //! each tile first lists the BVH segment boxes its rays may meet (`Accel::begin_tile`), each
 //! packet finds the union of its four rays' candidate beams in that list, and the kernel
 //! [`packet::beam4`] settles each beam for all four rays in SIMD lanes, leaving the rare
-//! hard cases (folds, clipping, near-degenerate sweeps) to the scalar path, with the same
-//! bits either way. Otherwise a camera ray goes through three passes over its candidates
+//! hard cases (chords that turn back at a fold, clipping at the ray's ends, near-degenerate
+//! sweeps) to the scalar path, with the same bits either way. Otherwise a camera ray goes through three passes over its candidates
 //! ([`Tracer::trace`]: edge roots, pieces, integrals). The whole ray path is compiled for the
 //! baseline x86-64 and for AVX2, chosen at run time (`render_tile`, [`simd_path`]).
 

@@ -5,19 +5,21 @@
 //! at a time ([`super::Tracer::trace4`]): the union of the four rays' candidate beams, and
 //! for each beam this kernel, which does for all four rays what the scalar path
 //! ([`crate::beam::sweep::pieces`], [`crate::integrate::swept_contribution`]) does for one,
-//! with the beam's data broadcast to every lane, and no branch on the data.
+//! with the beam's data broadcast to every lane. Its only branches are on whole masks
+//! (no lane in the beam: return; no lane with two roots: skip the gaps; ...).
 //!
 //! The kernel settles the common case: in its s-range each edge function u_k has at most
-//! one root, no two of the roots and range ends lie within the sliver tolerance, the rays
-//! are in the beam on one s-interval, the sweep is well conditioned there, the interval
-//! misses the fold band, the chord lies inside the ray's range, and (physical model)
-//! Simpson's rule passes its check. Then every u_k keeps one sign on each side of its root,
-//! the interval is the intersection of the three edge functions' sign intervals (a max and
-//! a min), and the chord is one piece. A lane where any of this fails is marked `slow`, and
-//! the caller traces that ray and beam with the scalar path, which gives the answer the
-//! renderer always gave. Every fast lane repeats the scalar path's floating-point
-//! operations in its order, so it gives the same bits (test
-//! `packets_equal_one_ray_at_a_time` in tests/methods.rs).
+//! two roots, no two of the roots and range ends lie within the sliver tolerance where the
+//! sweep is ill-conditioned, the rays are in the beam on one s-interval, the sweep is well
+//! conditioned there, the chord does not turn back in the beam's fold band
+//! (`poly::surely_monotone`), it lies inside the ray's range, and (physical model) Simpson's
+//! rule passes its check. Then each u_k has one sign on an interval of s or on the
+//! complement of one, the rays' interval is the intersection of the three (a max, a min and
+//! the gaps cut out), and the chord is one piece. A lane where any of this fails is marked
+//! `slow` (≈ 1% of beam tests on the production frame), and the caller traces that ray and
+//! beam with the scalar path, which gives the answer the renderer always gave. Every fast
+//! lane repeats the scalar path's floating-point operations in its order, so it gives the
+//! same bits (test `packets_equal_one_ray_at_a_time` in tests/methods.rs).
 
 #![cfg(target_arch = "x86_64")]
 
@@ -25,12 +27,8 @@ use crate::beam::Beam;
 use crate::beam::intersect::Ray;
 use crate::beam::sweep::{MIN_COS, Viewed};
 use crate::integrate::Medium;
-use crate::integrate::sweep::PhaseConsts;
+use crate::integrate::sweep::{PhaseConsts, SIMPSON_ACCEPT};
 use crate::simd::{F4, F8, M4};
-
-/// Where the trapezoid rule is within this fraction of Simpson's rule, Simpson's is taken
-/// (the scalar path's constant, `integrate::sweep::SIMPSON_ACCEPT`).
-const SIMPSON_ACCEPT: f64 = 0.01;
 
 /// Four rays from the camera, lane by lane.
 #[derive(Clone, Copy)]
@@ -96,7 +94,8 @@ fn quad(c: &[F4; 3], x: F4) -> F4 {
 }
 
 /// `beam` against the four `rays`, lane i in s ∈ [s_lo[i], s_hi[i]] (an empty range for a
-/// lane whose ray does not meet the beam's segments); the Simpson values only if `physical`.
+/// lane whose ray does not meet the beam's segments), with the pieces' values by Simpson's
+/// rule (`physical`) or by eq. 3.6 (the thesis model).
 ///
 /// # Safety
 /// The CPU must have AVX2.
