@@ -93,7 +93,7 @@ fn quad(c: &[F4; 3], x: F4) -> F4 {
     (c[2] * x + c[1]) * x + c[0]
 }
 
-/// `beam` against the four `rays`, lane i in s ∈ [s_lo[i], s_hi[i]] (an empty range for a
+/// `beam` against the four `rays`, lane i in s ∈ `[s_lo[i], s_hi[i]]` (an empty range for a
 /// lane whose ray does not meet the beam's segments), with the pieces' values by Simpson's
 /// rule (`physical`) or by eq. 3.6 (the thesis model).
 ///

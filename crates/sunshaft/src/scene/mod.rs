@@ -1,4 +1,4 @@
-//! The scene: camera, sun, water and surface. [`file`] parses a scene file into the plain
+//! The scene: camera, sun, water and surface. [`file`](mod@file) parses a scene file into the plain
 //! data of [`desc`]; [`prepare`] validates what needs the mesh and precomputes what
 //! rendering needs.
 

@@ -1,0 +1,219 @@
+//! Queries for many rays from one origin at once (a camera's): four rays walking the
+//! hierarchy together ([`Bvh::traverse4`]), the list of segment boxes that a whole tile of
+//! rays may meet ([`Bvh::frustum`]), and four rays against such a list ([`Bvh::scan4`]). Each
+//! ray gets exactly the hits that [`Bvh::traverse`] gives it.
+
+use super::{Aabb, Bvh, EMPTY_LANE, Node4, ray_range, shear_point};
+use crate::beam::intersect::Ray;
+use glam::{Vec3A as Vec3, Vec4};
+
+impl Bvh {
+    /// [`Bvh::traverse`] for the first `n` (1 to 4) of four rays from one origin (a camera's)
+    /// at once: `hit(lanes, beam, s0, s1)` for every segment box that some of them pass
+    /// through, `lanes` the bits of those rays. Each ray's hits are exactly those
+    /// [`Bvh::traverse`] gives it (the same f32 test at the boxes); the nodes are opened for
+    /// the four together, by a test that cannot miss a node any of them would open: on each
+    /// axis the slab distances of all four lie between those of the smallest and the
+    /// largest inverse direction (rounding is monotone). Rays from different origins go
+    /// one by one.
+    #[inline(always)]
+    pub fn traverse4(&self, rays: &[Ray; 4], n: usize, mut hit: impl FnMut(u32, u32, f32, f32)) {
+        if self.prims.is_empty() || n == 0 {
+            return;
+        }
+        if rays[1..n].iter().any(|r| r.origin != rays[0].origin) {
+            for (lane, ray) in rays[..n].iter().enumerate() {
+                self.traverse(ray, |beam, s0, s1| hit(1 << lane, beam, s0, s1));
+            }
+            return;
+        }
+        let packet = Packet4::new(self, rays, n);
+        let cone = Cone::new(self, rays[..n].iter());
+        let mut stack = [0u32; 256];
+        let mut sp = 1;
+        while sp > 0 {
+            sp -= 1;
+            let node = &self.nodes[stack[sp] as usize];
+            let mask = cone.test(node);
+            for lane in 0..4 {
+                let count = node.count[lane];
+                if mask & (1 << lane) == 0 || count == EMPTY_LANE {
+                    continue;
+                }
+                if count > 0 {
+                    let first = node.child[lane] as usize;
+                    for p in &self.prims[first..first + count as usize] {
+                        let rays_in = packet.test(&p.bounds);
+                        if rays_in != 0 {
+                            hit(rays_in, p.beam, p.s0, p.s1);
+                        }
+                    }
+                } else if sp < stack.len() {
+                    stack[sp] = node.child[lane];
+                    sp += 1;
+                }
+            }
+        }
+    }
+}
+
+impl Bvh {
+    /// The segment boxes (primitive indices) that some of `rays`, all from one origin, may
+    /// pass through: a superset of every ray's hits (a tile of pixels shares one list, which
+    /// [`Bvh::scan4`] then tests ray by ray). False, with an empty list, if the rays do not
+    /// share an origin.
+    pub fn frustum(&self, rays: &[Ray], out: &mut Vec<u32>) -> bool {
+        out.clear();
+        if rays.iter().any(|r| r.origin != rays[0].origin) {
+            return false;
+        }
+        if rays.is_empty() || self.prims.is_empty() {
+            return true;
+        }
+        let cone = Cone::new(self, rays.iter());
+        let mut stack = [0u32; 256];
+        let mut sp = 1;
+        while sp > 0 {
+            sp -= 1;
+            let node = &self.nodes[stack[sp] as usize];
+            let mask = cone.test(node);
+            for lane in 0..4 {
+                let count = node.count[lane];
+                if mask & (1 << lane) == 0 || count == EMPTY_LANE {
+                    continue;
+                }
+                if count > 0 {
+                    let first = node.child[lane];
+                    out.extend((first..first + count).filter(|&k| cone.test_box(&self.prims[k as usize].bounds)));
+                } else if sp < stack.len() {
+                    stack[sp] = node.child[lane];
+                    sp += 1;
+                }
+            }
+        }
+        true
+    }
+
+    /// [`Bvh::traverse4`] over a [`Bvh::frustum`] list made for rays that include these
+    /// instead of over the hierarchy: the same hits for each ray (the list holds all of
+    /// them), in list order.
+    #[inline(always)]
+    pub fn scan4(&self, prims: &[u32], rays: &[Ray; 4], n: usize, mut hit: impl FnMut(u32, u32, f32, f32)) {
+        if n == 0 {
+            return;
+        }
+        let packet = Packet4::new(self, rays, n);
+        for &k in prims {
+            let p = &self.prims[k as usize];
+            let rays_in = packet.test(&p.bounds);
+            if rays_in != 0 {
+                hit(rays_in, p.beam, p.s0, p.s1);
+            }
+        }
+    }
+}
+
+/// Four rays from one origin in the hierarchy's frame, lane = ray, for the boxes of
+/// segments.
+struct Packet4 {
+    /// Origin (x, y, z), inverse direction (x, y, z) and range (t0, t1), in lanes.
+    lanes: [Vec4; 8],
+    /// The lanes (bits) that hold rays.
+    active: u32,
+}
+
+impl Packet4 {
+    /// The first `n` of `rays` (the others repeat the last).
+    #[inline(always)]
+    fn new(bvh: &Bvh, rays: &[Ray; 4], n: usize) -> Self {
+        let o = shear_point(rays[0].origin, bvh.shear).as_vec3a();
+        let inv: [Vec3; 4] =
+            std::array::from_fn(|k| Vec3::ONE / shear_point(rays[k.min(n - 1)].dir, bvh.shear).as_vec3a());
+        let t: [(f32, f32); 4] = std::array::from_fn(|k| ray_range(&rays[k.min(n - 1)]));
+        let lanes = |f: &dyn Fn(usize) -> f32| Vec4::new(f(0), f(1), f(2), f(3));
+        Packet4 {
+            lanes: [
+                Vec4::splat(o.x),
+                Vec4::splat(o.y),
+                Vec4::splat(o.z),
+                lanes(&|k| inv[k].x),
+                lanes(&|k| inv[k].y),
+                lanes(&|k| inv[k].z),
+                lanes(&|k| t[k].0),
+                lanes(&|k| t[k].1),
+            ],
+            active: (1u32 << n) - 1,
+        }
+    }
+
+    /// The rays (bits) that pass through `b`: the parent module's `slab` for each, the same
+    /// operations, lane = ray (so the same answers).
+    #[inline(always)]
+    fn test(&self, b: &Aabb) -> u32 {
+        let [ox, oy, oz, ix, iy, iz, t0, t1] = self.lanes;
+        let axis = |lo: f32, hi: f32, o: Vec4, i: Vec4| {
+            let (a, c) = ((Vec4::splat(lo) - o) * i, (Vec4::splat(hi) - o) * i);
+            (a.min(c).max(t0), a.max(c).min(t1))
+        };
+        let (nx, fx) = axis(b.lo.x, b.hi.x, ox, ix);
+        let (ny, fy) = axis(b.lo.y, b.hi.y, oy, iy);
+        let (nz, fz) = axis(b.lo.z, b.hi.z, oz, iz);
+        nx.max(ny).max(nz).cmple(fx.min(fy).min(fz)).bitmask() & self.active
+    }
+}
+
+/// Any number of rays from one origin, as a cone for box tests: on each axis the least and
+/// largest inverse direction, and the union of their ranges. A box that one of them passes
+/// through passes the cone's test: on each axis that ray's slab distances lie between those
+/// of the two extreme inverse directions (rounding is monotone).
+struct Cone {
+    origin: Vec3,
+    inv: (Vec3, Vec3),
+    range: (f32, f32),
+}
+
+impl Cone {
+    #[inline(always)]
+    fn new<'a>(bvh: &Bvh, rays: impl Iterator<Item = &'a Ray>) -> Self {
+        let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+        let (mut t0, mut t1) = (f32::INFINITY, f32::NEG_INFINITY);
+        let mut origin = Vec3::ZERO;
+        for r in rays {
+            origin = shear_point(r.origin, bvh.shear).as_vec3a();
+            let inv = Vec3::ONE / shear_point(r.dir, bvh.shear).as_vec3a();
+            (lo, hi) = (lo.min(inv), hi.max(inv));
+            let (a, b) = ray_range(r);
+            (t0, t1) = (t0.min(a), t1.max(b));
+        }
+        Cone { origin, inv: (lo, hi), range: (t0, t1) }
+    }
+
+    /// The children (bits) of `node` that some ray may pass through.
+    #[inline(always)]
+    fn test(&self, node: &Node4) -> u32 {
+        let (mut near, mut far) = (Vec4::splat(self.range.0), Vec4::splat(self.range.1));
+        let (il, ih) = self.inv;
+        let (o, il, ih) = (self.origin.to_array(), il.to_array(), ih.to_array());
+        for axis in 0..3 {
+            let (a, c) = (node.lo[axis] - Vec4::splat(o[axis]), node.hi[axis] - Vec4::splat(o[axis]));
+            let (il, ih) = (Vec4::splat(il[axis]), Vec4::splat(ih[axis]));
+            let (a0, a1, c0, c1) = (a * il, a * ih, c * il, c * ih);
+            // A NaN (0·∞: a ray in a face plane) leaves the bound as it was (maxps and
+            // minps return their second operand then): no box is lost to it.
+            near = a0.min(a1).min(c0.min(c1)).max(near);
+            far = a0.max(a1).max(c0.max(c1)).min(far);
+        }
+        near.cmple(far).bitmask()
+    }
+
+    /// Whether some ray may pass through `b` (the test of [`Cone::test`] for one box).
+    #[inline(always)]
+    fn test_box(&self, b: &Aabb) -> bool {
+        let (a, c) = (b.lo - self.origin, b.hi - self.origin);
+        let (il, ih) = self.inv;
+        let (a0, a1, c0, c1) = (a * il, a * ih, c * il, c * ih);
+        let near = a0.min(a1).min(c0.min(c1)).max(Vec3::splat(self.range.0));
+        let far = a0.max(a1).max(c0.max(c1)).min(Vec3::splat(self.range.1));
+        near.max_element() <= far.min_element()
+    }
+}
