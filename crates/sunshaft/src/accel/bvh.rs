@@ -182,6 +182,35 @@ impl Bvh {
         let (ox, oy, oz) = (Vec4::splat(o.x), Vec4::splat(o.y), Vec4::splat(o.z));
         let (ix, iy, iz) = (Vec4::splat(inv.x), Vec4::splat(inv.y), Vec4::splat(inv.z));
         let (t0, t1) = (Vec4::splat(t0), Vec4::splat(t1));
+        let slab_axis = |lo: Vec4, hi: Vec4, o: Vec4, i: Vec4| {
+            let (a, c) = ((lo - o) * i, (hi - o) * i);
+            (a.min(c), a.max(c))
+        };
+        let node_test = |node: &Node4| {
+            let (nx, fx) = slab_axis(node.lo[0], node.hi[0], ox, ix);
+            let (ny, fy) = slab_axis(node.lo[1], node.hi[1], oy, iy);
+            let (nz, fz) = slab_axis(node.lo[2], node.hi[2], oz, iz);
+            let near = nx.max(ny).max(nz).max(t0);
+            let far = fx.min(fy).min(fz).min(t1);
+            near.cmple(far).bitmask()
+        };
+        self.walk(node_test, |first, count| {
+            for p in &self.prims[first..first + count] {
+                if slab(&p.bounds, o, inv, t0.x, t1.x) {
+                    hit(p.beam, p.s0, p.s1);
+                }
+            }
+        });
+    }
+
+    /// The walk that every query shares: from the root, opens each child whose bit
+    /// `node_test` sets and calls `leaf(first, count)` for a leaf's primitives
+    /// `prims[first..first + count]`.
+    #[inline(always)]
+    fn walk(&self, node_test: impl Fn(&Node4) -> u32, mut leaf: impl FnMut(usize, usize)) {
+        if self.nodes.is_empty() {
+            return;
+        }
         // Three entries per level at most stay on the stack: 3 × the depth, which a median
         // split keeps near log4 of the primitive count (≈ 11 for 4 million).
         let mut stack = [0u32; 256];
@@ -189,28 +218,14 @@ impl Bvh {
         while sp > 0 {
             sp -= 1;
             let node = &self.nodes[stack[sp] as usize];
-            let slab_axis = |lo: Vec4, hi: Vec4, o: Vec4, i: Vec4| {
-                let (a, c) = ((lo - o) * i, (hi - o) * i);
-                (a.min(c), a.max(c))
-            };
-            let (nx, fx) = slab_axis(node.lo[0], node.hi[0], ox, ix);
-            let (ny, fy) = slab_axis(node.lo[1], node.hi[1], oy, iy);
-            let (nz, fz) = slab_axis(node.lo[2], node.hi[2], oz, iz);
-            let near = nx.max(ny).max(nz).max(t0);
-            let far = fx.min(fy).min(fz).min(t1);
-            let mask = near.cmple(far).bitmask();
+            let mask = node_test(node);
             for lane in 0..4 {
                 let count = node.count[lane];
                 if mask & (1 << lane) == 0 || count == EMPTY_LANE {
                     continue;
                 }
                 if count > 0 {
-                    let first = node.child[lane] as usize;
-                    for p in &self.prims[first..first + count as usize] {
-                        if slab(&p.bounds, o, inv, t0.x, t1.x) {
-                            hit(p.beam, p.s0, p.s1);
-                        }
-                    }
+                    leaf(node.child[lane] as usize, count as usize);
                 } else if sp < stack.len() {
                     stack[sp] = node.child[lane];
                     sp += 1;

@@ -3,7 +3,7 @@
 //! rays may meet ([`Bvh::frustum`]), and four rays against such a list ([`Bvh::scan4`]). Each
 //! ray gets exactly the hits that [`Bvh::traverse`] gives it.
 
-use super::{Aabb, Bvh, EMPTY_LANE, Node4, ray_range, shear_point};
+use super::{Aabb, Bvh, Node4, ray_range, shear_point};
 use crate::beam::intersect::Ray;
 use glam::{Vec3A as Vec3, Vec4};
 
@@ -29,31 +29,17 @@ impl Bvh {
         }
         let packet = Packet4::new(self, rays, n);
         let cone = Cone::new(self, rays[..n].iter());
-        let mut stack = [0u32; 256];
-        let mut sp = 1;
-        while sp > 0 {
-            sp -= 1;
-            let node = &self.nodes[stack[sp] as usize];
-            let mask = cone.test(node);
-            for lane in 0..4 {
-                let count = node.count[lane];
-                if mask & (1 << lane) == 0 || count == EMPTY_LANE {
-                    continue;
-                }
-                if count > 0 {
-                    let first = node.child[lane] as usize;
-                    for p in &self.prims[first..first + count as usize] {
-                        let rays_in = packet.test(&p.bounds);
-                        if rays_in != 0 {
-                            hit(rays_in, p.beam, p.s0, p.s1);
-                        }
+        self.walk(
+            |node| cone.test(node),
+            |first, count| {
+                for p in &self.prims[first..first + count] {
+                    let rays_in = packet.test(&p.bounds);
+                    if rays_in != 0 {
+                        hit(rays_in, p.beam, p.s0, p.s1);
                     }
-                } else if sp < stack.len() {
-                    stack[sp] = node.child[lane];
-                    sp += 1;
                 }
-            }
-        }
+            },
+        );
     }
 }
 
@@ -71,26 +57,12 @@ impl Bvh {
             return true;
         }
         let cone = Cone::new(self, rays.iter());
-        let mut stack = [0u32; 256];
-        let mut sp = 1;
-        while sp > 0 {
-            sp -= 1;
-            let node = &self.nodes[stack[sp] as usize];
-            let mask = cone.test(node);
-            for lane in 0..4 {
-                let count = node.count[lane];
-                if mask & (1 << lane) == 0 || count == EMPTY_LANE {
-                    continue;
-                }
-                if count > 0 {
-                    let first = node.child[lane];
-                    out.extend((first..first + count).filter(|&k| cone.test_box(&self.prims[k as usize].bounds)));
-                } else if sp < stack.len() {
-                    stack[sp] = node.child[lane];
-                    sp += 1;
-                }
-            }
-        }
+        self.walk(
+            |node| cone.test(node),
+            |first, count| {
+                out.extend((first..first + count).filter(|&k| cone.test_box(&self.prims[k].bounds)).map(|k| k as u32))
+            },
+        );
         true
     }
 
