@@ -267,18 +267,18 @@ pub fn beam4(
         // in one register of eight lanes, node b (twice) in another.
         let l = [0, 1, 2].map(|i| [0, 1, 2].map(|k| quad(&u[k], nodes[i]) * inv[i]));
         let pair = |i: usize, j: usize, f: &dyn Fn(usize) -> F4| F8::from_halves(f(i), f(j));
-        let tf = |i: usize, c: usize| F8::splat(beam.t[i][c] as f32);
+        let tf = [0, 1, 2].map(|i| [0, 1, 2].map(|c| F8::splat(beam.t[i][c] as f32)));
+        let k = PhaseConsts::new(medium.phase_g).k.map(|k| F8::splat(k));
         let weight_at = |i: usize, j: usize| {
             let lk = |k: usize| pair(i, j, &|n| l[n][k]);
             let (l0, l1, l2) = (lk(0), lk(1), lk(2));
-            let d = [0, 1, 2].map(|c| (l0 * tf(0, c) + l1 * tf(1, c)) + l2 * tf(2, c));
+            let d = [0, 1, 2].map(|c| (l0 * tf[0][c] + l1 * tf[1][c]) + l2 * tf[2][c]);
             let w = &rays.w8;
             let dl = ((d[0] * d[0] + d[1] * d[1]) + d[2] * d[2]).sqrt();
             let dw = (d[0] * w[0] + d[1] * w[1]) + d[2] * w[2];
-            let k = PhaseConsts::new(medium.phase_g).k;
-            let q = dl / (F8::splat(k[0]) * dl + F8::splat(k[1]) * dw);
+            let q = dl / (k[0] * dl + k[1] * dw);
             let inv_abs = pair(i, j, &|n| inv[n].abs());
-            (((((F8::splat(k[2]) * inv_abs) * dl) * q) * q.sqrt()).halves(), dl.halves())
+            (((((k[2] * inv_abs) * dl) * q) * q.sqrt()).halves(), dl.halves())
         };
         let ((wa, wm), (dla, dlm)) = weight_at(0, 1);
         let ((wb, _), (dlb, _)) = weight_at(2, 2);
