@@ -6,9 +6,10 @@
 //! packet finds the union of its four rays' candidate beams in that list, and the kernel
 //! [`packet::beam4`] settles each beam for all four rays in SIMD lanes, leaving the rare
 //! hard cases (chords that turn back at a fold, clipping at the ray's ends, near-degenerate
-//! sweeps) to the scalar path, with the same bits either way. Otherwise a camera ray goes through three passes over its candidates
-//! ([`Tracer::trace`]: edge roots, pieces, integrals). The whole ray path is compiled for the
-//! baseline x86-64 and for AVX2, chosen at run time (`render_tile`, [`simd_path`]).
+//! sweeps) to the scalar path, with the same bits either way. Otherwise a camera ray goes
+//! through three passes over its candidates ([`Tracer::trace`]: edge roots, pieces,
+//! integrals). The whole ray path is compiled for the baseline x86-64 and for AVX2, chosen
+//! at run time (`render_tile`, [`simd_path`]).
 
 #[cfg(target_arch = "x86_64")]
 pub mod packet;
@@ -219,9 +220,9 @@ impl Tracer {
             }
             let mut bits = out.slow;
             while bits != 0 {
-                stats[bits.trailing_zeros() as usize].handed_over += 1;
                 let lane = bits.trailing_zeros() as usize;
                 bits &= bits - 1;
+                stats[lane].handed_over += 1;
                 let hint = Hint {
                     view: Some(&scene.views[b]),
                     start_inside: start_inside(b),
