@@ -174,50 +174,56 @@ fn three_passes_equal_one_beam_at_a_time() {
     }
 }
 
-/// The renderer traces camera rays four at a time (2×2 pixels) in SIMD lanes, handing the
-/// uncommon cases to the scalar path: each ray must get the same stretches with the same
-/// values (bit for bit) as when it is traced alone, in both models, for full and partial
-/// packets; and the kernel must settle most of them itself.
+/// The renderer traces camera rays four at a time (2×2 pixels, AVX2) or eight (two such
+/// blocks, AVX-512) in SIMD lanes, handing the uncommon cases to the scalar path: each ray
+/// must get the same stretches with the same values (bit for bit) as when it is traced
+/// alone, in both models, at each width this CPU has, for full and partial packets; and the
+/// kernel must settle most of them itself.
 #[test]
 fn packets_equal_one_ray_at_a_time() {
     use sunshaft::integrate::Contribution;
     for model in ["physical", "thesis"] {
         let m = format!("water.model={model}");
         let scene = wavy_scene(&["camera.width=24", "camera.height=14", &m]);
-        if !sunshaft::render::packets_apply(&scene) {
+        let most = sunshaft::render::packet_width(&scene);
+        if most == 1 {
             eprintln!("no AVX2 here: the packets are not used");
             return;
         }
-        let mut tracer = sunshaft::render::Tracer::default();
-        let (mut tests, mut handed, mut crossings) = (0, 0, 0);
-        for j in (0..14).step_by(2) {
-            for i in (0..24).step_by(2) {
-                let at = [(i, j), (i + 1, j), (i, j + 1), (i + 1, j + 1)];
-                let rays = at.map(|(a, b)| scene.ray(scene.camera.direction(a, b, 0.5, 0.5)));
-                // The last blocks in a row as partial packets of 3, 2, 1 rays.
-                let n = if i >= 18 { 4 - (i - 16) / 2 } else { 4 };
-                let mut lanes: Vec<Vec<(u32, Contribution)>> = vec![Vec::new(); 4];
-                let stats = tracer.trace4(&scene, &rays, n, |lane, b, c| lanes[lane].push((b, c)));
-                for lane in 0..4 {
-                    let mut alone = Vec::new();
-                    if lane < n {
-                        tracer.trace(&scene, &rays[lane], |b, c| alone.push((b, c)));
+        for width in [4, 8].into_iter().filter(|&w| w <= most) {
+            let mut tracer = sunshaft::render::Tracer::default();
+            let (mut tests, mut handed, mut crossings) = (0, 0, 0);
+            let block = [(0, 0), (1, 0), (0, 1), (1, 1), (2, 0), (3, 0), (2, 1), (3, 1)];
+            for j in (0..14).step_by(2) {
+                for i in (0..24).step_by(width / 2) {
+                    let at: Vec<_> = block[..width].iter().map(|(a, b)| (i + a, j + b)).collect();
+                    let rays: Vec<_> =
+                        at.iter().map(|&(a, b)| scene.ray(scene.camera.direction(a, b, 0.5, 0.5))).collect();
+                    // The last blocks in a row as partial packets (width − 1, width − 2, ...).
+                    let n = if i + width / 2 >= 24 { width - 1 - j % width } else { width };
+                    let mut lanes: Vec<Vec<(u32, Contribution)>> = vec![Vec::new(); width];
+                    let stats = tracer.trace_packet(&scene, &rays[..n], width, |lane, b, c| lanes[lane].push((b, c)));
+                    for lane in 0..width {
+                        let mut alone = Vec::new();
+                        if lane < n {
+                            tracer.trace(&scene, &rays[lane], |b, c| alone.push((b, c)));
+                        }
+                        let key = |v: &mut Vec<(u32, Contribution)>| {
+                            v.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.span.a.total_cmp(&b.1.span.a)))
+                        };
+                        key(&mut lanes[lane]);
+                        key(&mut alone);
+                        assert_eq!(lanes[lane], alone, "{model}, {width} lanes: pixel {:?} (packet of {n})", at[lane]);
+                        crossings += alone.len();
+                        tests += stats[lane].beam_tests;
+                        handed += stats[lane].handed_over;
                     }
-                    let key = |v: &mut Vec<(u32, Contribution)>| {
-                        v.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.span.a.total_cmp(&b.1.span.a)))
-                    };
-                    key(&mut lanes[lane]);
-                    key(&mut alone);
-                    assert_eq!(lanes[lane], alone, "{model}: pixel {:?} (packet of {n})", at[lane]);
-                    crossings += alone.len();
-                    tests += stats[lane].beam_tests;
-                    handed += stats[lane].handed_over;
                 }
             }
+            assert!(crossings > 1000, "{model}, {width} lanes: only {crossings} crossings");
+            assert!(handed * 5 < tests, "{model}, {width} lanes: {handed} of {tests} beam tests handed over");
+            eprintln!("{model}, {width} lanes: {crossings} crossings, {handed} of {tests} beam tests handed over");
         }
-        assert!(crossings > 1000, "{model}: only {crossings} crossings");
-        assert!(handed * 5 < tests, "{model}: {handed} of {tests} beam tests handed over");
-        eprintln!("{model}: {crossings} crossings, {handed} of {tests} beam tests handed over");
     }
 }
 
@@ -226,7 +232,7 @@ fn packets_equal_one_ray_at_a_time() {
 /// the walk, and in each lane exactly the single ray's candidates.
 #[test]
 fn tile_lists_give_the_same_candidates() {
-    use sunshaft::accel::{Candidate4, Query};
+    use sunshaft::accel::{PacketCandidate, Query};
     let scene = wavy_scene(&[]);
     let (mut walk, mut listed, mut single) = (Query::default(), Query::default(), Query::default());
     let mut packets = 0;
@@ -236,16 +242,19 @@ fn tile_lists_give_the_same_candidates() {
         let tile: Vec<_> = (y0..y1).flat_map(|j| (x0..x1).map(move |i| (i, j))).map(|(i, j)| at(i, j)).collect();
         scene.accel.begin_tile(&tile, &mut listed);
         for j in (y0..y1).step_by(2) {
-            for i in (x0..x1).step_by(2) {
-                let rays = [at(i, j), at(i + 1, j), at(i, j + 1), at(i + 1, j + 1)];
-                let n = if j + 1 < y1 { 4 } else { 2 };
-                let sorted = |c: &[Candidate4]| {
+            for i in (x0..x1).step_by(4) {
+                // Eight lanes: two 2×2 blocks side by side (as the renderer's), fewer where
+                // the tile ends (its last row).
+                let block = [(0, 0), (1, 0), (0, 1), (1, 1), (2, 0), (3, 0), (2, 1), (3, 1)];
+                let rays: Vec<_> = block.iter().filter(|&&(_, b)| j + b < y1).map(|&(a, b)| at(i + a, j + b)).collect();
+                let n = rays.len();
+                let sorted = |c: &[PacketCandidate]| {
                     let mut v = c.to_vec();
                     v.sort_by_key(|c| c.beam);
                     v
                 };
-                let a = sorted(scene.accel.candidates4(&rays, n, &mut walk));
-                let b = sorted(scene.accel.candidates4(&rays, n, &mut listed));
+                let a = sorted(scene.accel.candidates_packet(&rays[..n], &mut walk));
+                let b = sorted(scene.accel.candidates_packet(&rays[..n], &mut listed));
                 assert_eq!(a, b, "tile at ({x0}, {y0}), packet at ({i}, {j})");
                 for (lane, ray) in rays.iter().enumerate().take(n) {
                     let mut one: Vec<_> = scene.accel.candidates(ray, &mut single).to_vec();
@@ -253,7 +262,10 @@ fn tile_lists_give_the_same_candidates() {
                     let mine: Vec<_> = b
                         .iter()
                         .filter(|c| c.lanes >> lane & 1 == 1)
-                        .map(|c| (c.beam, c.s_lo[lane] as f64, c.s_hi[lane] as f64))
+                        .map(|c| {
+                            let (lo, hi) = c.s_range(lane);
+                            (c.beam, lo, hi)
+                        })
                         .collect();
                     let want: Vec<_> = one.iter().map(|c| (c.beam, c.s_lo, c.s_hi)).collect();
                     assert_eq!(mine, want, "packet at ({i}, {j}), lane {lane}");
@@ -263,5 +275,5 @@ fn tile_lists_give_the_same_candidates() {
         }
         scene.accel.end_tile(&mut listed);
     }
-    assert!(packets > 20, "{packets} packets");
+    assert!(packets > 10, "{packets} packets");
 }

@@ -25,17 +25,28 @@ pub struct Candidate {
     pub s_hi: f64,
 }
 
-/// A beam that some of four rays may cross: for each ray (lane), the range of s in which
-/// it may (lo > hi for a ray that does not meet it).
+/// A beam that some of a packet's rays (up to [`PACKET`]) may cross: for each ray (lane), the
+/// range of s in which it may (lo > hi for a ray that does not meet it).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Candidate4 {
+pub struct PacketCandidate {
     pub beam: u32,
     /// The lanes (bits) whose ray may cross it.
     pub lanes: u32,
-    /// Per lane, the range of s (f32, as the hierarchy keeps it).
-    pub s_lo: Vec4,
-    pub s_hi: Vec4,
+    /// Per lane, the range of s (f32, as the hierarchy keeps it): lanes 0–3 in the first
+    /// vector, 4–7 in the second.
+    pub s_lo: [Vec4; 2],
+    pub s_hi: [Vec4; 2],
 }
+
+impl PacketCandidate {
+    /// Lane `lane`'s range of s.
+    pub fn s_range(&self, lane: usize) -> (f64, f64) {
+        (self.s_lo[lane / 4][lane % 4] as f64, self.s_hi[lane / 4][lane % 4] as f64)
+    }
+}
+
+/// The most rays in a packet ([`Accel::candidates_packet`]).
+pub const PACKET: usize = 8;
 
 /// The longest tile list that packets scan ([`Accel::begin_tile`]): a packet's own walk
 /// meets ≈ 300 boxes on the production frame, where a 16×16 tile's list holds ≈ 1,000 at
@@ -50,7 +61,7 @@ pub struct Query {
     slot: Vec<u32>,
     ray_id: u32,
     hits: Vec<Candidate>,
-    hits4: Vec<Candidate4>,
+    hits4: Vec<PacketCandidate>,
     /// The segment boxes that the rays of the current tile may meet ([`Accel::begin_tile`]).
     tile: Vec<u32>,
     in_tile: bool,
@@ -114,7 +125,7 @@ impl Accel {
     }
 
     /// Prepares `q` for packets of rays among `rays` (a tile of pixels from one origin):
-    /// [`Accel::candidates4`] then tests only the segment boxes that some of `rays` may meet
+    /// [`Accel::candidates_packet`] then tests only the segment boxes that some of `rays` may meet
     /// instead of walking the hierarchy for every packet (the same candidates).
     ///
     /// A tile that spans a wide angle (a small image) meets so many boxes that testing them
@@ -132,42 +143,55 @@ impl Accel {
         q.in_tile = false;
     }
 
-    /// The beams that the first `n` (1 to 4) of `rays` may cross, without repeats: the union
-    /// of [`Accel::candidates`] of each, with each ray's own s-range in its lane.
+    /// The beams that `rays` (1 to [`PACKET`], from one origin) may cross, without
+    /// repeats: the union of [`Accel::candidates`] of each, with each ray's own s-range in
+    /// its lane. The rays go to the hierarchy four at a time (lanes 0–3, then 4–7), so each
+    /// four should be close together (a 2×2 block of pixels).
     #[inline(always)]
-    pub fn candidates4<'q>(&self, rays: &[Ray; 4], n: usize, q: &'q mut Query) -> &'q [Candidate4] {
+    pub fn candidates_packet<'q>(&self, rays: &[Ray], q: &'q mut Query) -> &'q [PacketCandidate] {
         q.hits4.clear();
+        let n = rays.len().min(PACKET);
         let lanes = (1u32 << n) - 1;
         let on = |bits: u32| BVec4A::new(bits & 1 != 0, bits & 2 != 0, bits & 4 != 0, bits & 8 != 0);
         let (inf, ninf) = (Vec4::INFINITY, Vec4::NEG_INFINITY);
         match self {
             Accel::None(count) => {
-                let (s_lo, s_hi) = (Vec4::select(on(lanes), Vec4::ZERO, inf), Vec4::select(on(lanes), inf, ninf));
-                q.hits4.extend((0..*count as u32).map(|beam| Candidate4 { beam, lanes, s_lo, s_hi }))
+                let half = |g: u32| {
+                    let m = on(lanes >> (4 * g));
+                    (Vec4::select(m, Vec4::ZERO, inf), Vec4::select(m, inf, ninf))
+                };
+                let ((lo0, hi0), (lo1, hi1)) = (half(0), half(1));
+                let (s_lo, s_hi) = ([lo0, lo1], [hi0, hi1]);
+                q.hits4.extend((0..*count as u32).map(|beam| PacketCandidate { beam, lanes, s_lo, s_hi }))
             }
             Accel::Bvh(bvh) => {
                 let id = q.next_id(bvh.beam_count());
                 let (stamp, slot, hits) = (&mut q.stamp, &mut q.slot, &mut q.hits4);
-                let merge = |mask: u32, beam: u32, s0: f32, s1: f32| {
-                    let b = beam as usize;
-                    let m = on(mask);
-                    if stamp[b] != id {
-                        stamp[b] = id;
-                        slot[b] = hits.len() as u32;
-                        let (s_lo, s_hi) =
-                            (Vec4::select(m, Vec4::splat(s0), inf), Vec4::select(m, Vec4::splat(s1), ninf));
-                        hits.push(Candidate4 { beam, lanes: mask, s_lo, s_hi });
+                for (g, group) in rays[..n].chunks(4).enumerate() {
+                    let merge = |mask: u32, beam: u32, s0: f32, s1: f32| {
+                        let b = beam as usize;
+                        let m = on(mask);
+                        if stamp[b] != id {
+                            stamp[b] = id;
+                            slot[b] = hits.len() as u32;
+                            let (mut s_lo, mut s_hi) = ([inf; 2], [ninf; 2]);
+                            s_lo[g] = Vec4::select(m, Vec4::splat(s0), inf);
+                            s_hi[g] = Vec4::select(m, Vec4::splat(s1), ninf);
+                            hits.push(PacketCandidate { beam, lanes: mask << (4 * g), s_lo, s_hi });
+                        } else {
+                            let c = &mut hits[slot[b] as usize];
+                            c.lanes |= mask << (4 * g);
+                            c.s_lo[g] = Vec4::select(m, c.s_lo[g].min(Vec4::splat(s0)), c.s_lo[g]);
+                            c.s_hi[g] = Vec4::select(m, c.s_hi[g].max(Vec4::splat(s1)), c.s_hi[g]);
+                        }
+                    };
+                    let mut four = [group[0]; 4];
+                    four[..group.len()].copy_from_slice(group);
+                    if q.in_tile {
+                        bvh.scan4(&q.tile, &four, group.len(), merge);
                     } else {
-                        let c = &mut hits[slot[b] as usize];
-                        c.lanes |= mask;
-                        c.s_lo = Vec4::select(m, c.s_lo.min(Vec4::splat(s0)), c.s_lo);
-                        c.s_hi = Vec4::select(m, c.s_hi.max(Vec4::splat(s1)), c.s_hi);
+                        bvh.traverse4(&four, group.len(), merge);
                     }
-                };
-                if q.in_tile {
-                    bvh.scan4(&q.tile, rays, n, merge);
-                } else {
-                    bvh.traverse4(rays, n, merge);
                 }
             }
         }

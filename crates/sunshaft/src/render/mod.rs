@@ -1,23 +1,25 @@
 //! Rendering: tiles of pixels in parallel (rayon), each pixel the average of its samples,
 //! each sample the sum over the beams its ray crosses.
 //!
-//! Where the CPU has AVX2, camera rays go four at a time (2×2 pixels, [`Tracer::trace4`]):
-//! each tile first lists the BVH segment boxes its rays may meet (`Accel::begin_tile`), each
-//! packet finds the union of its four rays' candidate beams in that list, and the kernel
-//! [`packet::beam4`] settles each beam for all four rays in SIMD lanes, leaving the rare
+//! Where the CPU has AVX2, camera rays go in packets ([`Tracer::trace_packet`]): four
+//! (2×2 pixels), or eight (two such blocks side by side) with AVX-512. Each tile first lists
+//! the BVH segment boxes its rays may meet (`Accel::begin_tile`), each packet finds the
+//! union of its rays' candidate beams in that list, and the kernel ([`packet::x4::beam`],
+//! [`packet::x8::beam`]) settles each beam for all its rays in SIMD lanes, leaving the rare
 //! hard cases (chords that turn back at a fold, clipping at the ray's ends, near-degenerate
 //! sweeps) to the scalar path, with the same bits either way. Otherwise a camera ray goes
 //! through three passes over its candidates ([`Tracer::trace`]: edge roots, pieces,
 //! integrals). The whole ray path is compiled for the baseline x86-64 and for AVX2, chosen
-//! at run time (`render_tile`, [`simd_path`]).
+//! at run time (`render_tile`, [`packet_width`], [`simd_path`]).
 
 #[cfg(target_arch = "x86_64")]
 pub mod packet;
 
-use crate::accel::Query;
+use crate::accel::{PACKET, PacketCandidate, Query};
+use crate::beam::Beam;
 use crate::beam::intersect::Ray;
 use crate::beam::intersect::SideMethod;
-use crate::beam::sweep::{Edges, Piece, Sweep, edges, pieces_on};
+use crate::beam::sweep::{Edges, Piece, Sweep, Viewed, edges, pieces_on};
 use crate::integrate::sweep::thesis_piece;
 use crate::integrate::{Contribution, Hint, Workspace, piece_span, swept_contribution, trace_beam, trace_beam_in_r};
 use crate::output::Image;
@@ -75,7 +77,7 @@ pub struct RayStats {
     pub beam_tests: u64,
     /// Crossed stretches found.
     pub crossings: u64,
-    /// Beams that [`Tracer::trace4`]'s kernel left to the scalar path.
+    /// Beams that [`Tracer::trace_packet`]'s kernel left to the scalar path.
     pub handed_over: u64,
 }
 
@@ -147,48 +149,61 @@ impl Tracer {
         stats
     }
 
-    /// [`Tracer::trace`] for the first `n` (1 to 4) of four camera rays at once, with
-    /// `sink(lane, beam, stretch)`: the union of their candidate beams, each against all
-    /// four rays in the AVX2 kernel [`packet::beam4`]; the lanes it leaves to the scalar path
+    /// [`Tracer::trace`] for up to `width` camera rays at once (`width` from
+    /// [`packet_width`], or 4 where that is 8), with `sink(lane, beam, stretch)`: the union
+    /// of their candidate beams ([`crate::accel::Accel::candidates_packet`]: each four of
+    /// them should be a 2×2 block of pixels), each against all the rays in the SIMD kernel
+    /// ([`packet::x4::beam`], [`packet::x8::beam`]); the lanes it leaves to the scalar path
     /// go through [`trace_beam`]. Stretches and values are those of [`Tracer::trace`] (the
-    /// same bits), in another order. Needs exact side crossings and the per-beam views of a
-    /// prepared scene ([`packets_apply`]); otherwise, or without AVX2, ray by ray.
+    /// same bits), in another order. Ray by ray where no kernel applies.
     #[inline(always)]
-    pub fn trace4(
+    pub fn trace_packet(
         &mut self,
         scene: &Scene,
-        rays: &[Ray; 4],
-        n: usize,
+        rays: &[Ray],
+        width: usize,
         mut sink: impl FnMut(usize, u32, Contribution),
-    ) -> [RayStats; 4] {
+    ) -> [RayStats; PACKET] {
+        let n = rays.len().min(PACKET);
         #[cfg(target_arch = "x86_64")]
-        if packets_apply(scene) {
-            return self.trace4_packets(scene, rays, n, sink);
+        if n > 0 && n <= width && width <= packet_width(scene) {
+            let physical = scene.medium.model == Model::Physical;
+            let padded = |k: usize| rays[k.min(n - 1)];
+            if width == 8 {
+                // SAFETY: `packet_width` found AVX-512F, which `x8` is compiled for.
+                let lanes = unsafe { packet::x8::Rays::new(&std::array::from_fn(padded)) };
+                return self.trace_packets(scene, &rays[..n], sink, |beam, view, c| unsafe {
+                    packet::x8::beam(beam, view, &lanes, (&c.s_lo, &c.s_hi), &scene.medium, physical)
+                });
+            }
+            if width == 4 {
+                // SAFETY: `packet_width` found AVX2, which `x4` is compiled for.
+                let lanes = unsafe { packet::x4::Rays::new(&std::array::from_fn(padded)) };
+                return self.trace_packets(scene, &rays[..n], sink, |beam, view, c| unsafe {
+                    packet::x4::beam(beam, view, &lanes, (&c.s_lo, &c.s_hi), &scene.medium, physical)
+                });
+            }
         }
-        let mut stats = [RayStats::default(); 4];
-        for lane in 0..n {
-            stats[lane] = self.trace(scene, &rays[lane], |beam, c| sink(lane, beam, c));
+        let mut stats = [RayStats::default(); PACKET];
+        for (lane, ray) in rays[..n].iter().enumerate() {
+            stats[lane] = self.trace(scene, ray, |beam, c| sink(lane, beam, c));
         }
         stats
     }
 
-    /// [`Tracer::trace4`] where [`packets_apply`].
+    /// [`Tracer::trace_packet`] with the kernel `kernel(beam, view, candidate)` of one width.
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
-    fn trace4_packets(
+    fn trace_packets<const N: usize>(
         &mut self,
         scene: &Scene,
-        rays: &[Ray; 4],
-        n: usize,
+        rays: &[Ray],
         mut sink: impl FnMut(usize, u32, Contribution),
-    ) -> [RayStats; 4] {
-        let mut stats = [RayStats::default(); 4];
-        let physical = scene.medium.model == Model::Physical;
+        kernel: impl Fn(&Beam, &Viewed, &PacketCandidate) -> packet::BeamOut<N>,
+    ) -> [RayStats; PACKET] {
+        let mut stats = [RayStats::default(); PACKET];
         let start_inside = |b: usize| scene.camera_inside.as_ref().map(|v| v[b]);
-        // SAFETY: `packets_apply` checked that this CPU has AVX2, which `Rays4::new` and
-        // `beam4` are compiled for.
-        let lanes = unsafe { packet::Rays4::new(rays) };
-        let cands = scene.accel.candidates4(rays, n, &mut self.query);
+        let cands = scene.accel.candidates_packet(rays, &mut self.query);
         for (i, c) in cands.iter().enumerate() {
             // The beam data of the candidate four ahead, into the cache while this one runs
             // (the beams of a tile overflow L2).
@@ -198,10 +213,8 @@ impl Tracer {
             }
             let b = c.beam as usize;
             let beam = &scene.beams[b];
-            // SAFETY: as above.
-            let out =
-                unsafe { packet::beam4(beam, &scene.views[b], &lanes, (c.s_lo, c.s_hi), &scene.medium, physical) };
-            for (lane, st) in stats.iter_mut().enumerate() {
+            let out = kernel(beam, &scene.views[b], c);
+            for (lane, st) in stats.iter_mut().enumerate().take(N) {
                 st.beam_tests += u64::from(c.lanes >> lane & 1);
             }
             let mut bits = out.pieces;
@@ -223,11 +236,8 @@ impl Tracer {
                 let lane = bits.trailing_zeros() as usize;
                 bits &= bits - 1;
                 stats[lane].handed_over += 1;
-                let hint = Hint {
-                    view: Some(&scene.views[b]),
-                    start_inside: start_inside(b),
-                    s_range: (c.s_lo[lane] as f64, c.s_hi[lane] as f64),
-                };
+                let hint =
+                    Hint { view: Some(&scene.views[b]), start_inside: start_inside(b), s_range: c.s_range(lane) };
                 let crossings = &mut stats[lane].crossings;
                 trace_beam(beam, &rays[lane], &scene.medium, SideMethod::Exact, &hint, &mut self.ws, |contribution| {
                     *crossings += 1;
@@ -328,7 +338,7 @@ fn render_tile(
     (y0, y1): (usize, usize),
     px: &mut Vec<Rgb>,
 ) {
-    if !packets_apply(scene) {
+    if packet_width(scene) == 1 {
         for j in y0..y1 {
             for i in x0..x1 {
                 px.push(tracer.pixel(scene, offsets, i, j));
@@ -336,11 +346,15 @@ fn render_tile(
         }
         return;
     }
-    // Per sample: the tile's segment list (`Accel::begin_tile`), then blocks of 2×2
-    // pixels, one ray each (fewer at the tile's edges).
+    // Per sample: the tile's segment list (`Accel::begin_tile`), then packets of 2×2 pixels
+    // (four lanes) or two of them side by side (eight), one ray each (fewer at the tile's
+    // edges).
+    let width = packet_width(scene);
+    let (bw, bh) = if width == 8 { (4, 2) } else { (2, 2) };
     let tw = x1 - x0;
     px.clear();
     px.resize(tw * (y1 - y0), Rgb::ZERO);
+    let index = |(a, b): (usize, usize)| (b - y0) * tw + a - x0;
     for &(da, db) in offsets {
         let mut rays = std::mem::take(&mut tracer.tile_rays);
         rays.clear();
@@ -350,32 +364,29 @@ fn render_tile(
             }
         }
         scene.accel.begin_tile(&rays, &mut tracer.query);
-        let mut j = y0;
-        while j < y1 {
-            let mut i = x0;
-            while i < x1 {
-                let mut at = [(i, j); 4];
+        for j in (y0..y1).step_by(bh) {
+            for i in (x0..x1).step_by(bw) {
+                // Lanes in fours: each 2×2 block (left, then right) in reading order.
+                let mut at = [(i, j); PACKET];
                 let mut n = 0;
-                for (a, b) in [(i, j), (i + 1, j), (i, j + 1), (i + 1, j + 1)] {
-                    if a < x1 && b < y1 {
-                        at[n] = (a, b);
+                for (a, b) in [(0, 0), (1, 0), (0, 1), (1, 1), (2, 0), (3, 0), (2, 1), (3, 1)].into_iter().take(bw * bh)
+                {
+                    if i + a < x1 && j + b < y1 {
+                        at[n] = (i + a, j + b);
                         n += 1;
                     }
                 }
-                let index = |(a, b): (usize, usize)| (b - y0) * tw + a - x0;
-                let mut packet = [rays[index(at[0])]; 4];
+                let mut packet = [rays[index(at[0])]; PACKET];
                 for k in 1..n {
                     packet[k] = rays[index(at[k])];
                 }
-                let mut sample = [Rgb::ZERO; 4];
-                let stats = tracer.trace4(scene, &packet, n, |lane, _, c| sample[lane] += c.value);
+                let mut sample = [Rgb::ZERO; PACKET];
+                let stats = tracer.trace_packet(scene, &packet[..n], width, |lane, _, c| sample[lane] += c.value);
                 for k in 0..n {
                     px[index(at[k])] += sample[k];
                     tracer.totals.add(&RayTotals::ray(&stats[k]));
                 }
-                i += 2;
             }
-            j += 2;
         }
         scene.accel.end_tile(&mut tracer.query);
         tracer.tile_rays = rays;
@@ -400,25 +411,48 @@ fn prefetch<T>(x: &T) {
     }
 }
 
-/// Whether [`Tracer::trace4`] runs four rays at once for this scene on this CPU: with exact
-/// side crossings, the per-beam views from the camera, and AVX2.
+/// How many camera rays [`Tracer::trace_packet`] runs at once for this scene on this CPU:
+/// 8 with AVX-512F, 4 with AVX2, 1 (ray by ray) without either, and without exact side
+/// crossings or the per-beam views from the camera. `SUNSHAFT_SIMD=avx2` (or `none`) in the
+/// environment caps it at 4 (or 1), to compare the paths.
 #[inline(always)]
-pub fn packets_apply(scene: &Scene) -> bool {
-    #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") {
-        return scene.method == SideMethod::Exact && scene.views.len() == scene.beams.len();
+pub fn packet_width(scene: &Scene) -> usize {
+    if scene.method != SideMethod::Exact || scene.views.len() != scene.beams.len() {
+        return 1;
     }
-    let _ = scene;
-    false
+    cpu_packet_width()
 }
 
-/// Which of `render_tile`'s versions this CPU runs (for the benchmarks' records).
+/// [`packet_width`]'s CPU part, found once.
+fn cpu_packet_width() -> usize {
+    static WIDTH: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
+    *WIDTH.get_or_init(|| {
+        let cap = match std::env::var("SUNSHAFT_SIMD").as_deref() {
+            Ok("none") => 1,
+            Ok("avx2") => 4,
+            _ => 8,
+        };
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::is_x86_feature_detected!("avx512f") {
+                return cap.min(8);
+            }
+            if std::is_x86_feature_detected!("avx2") {
+                return cap.min(4);
+            }
+        }
+        let _ = cap;
+        1
+    })
+}
+
+/// Which ray path this CPU runs (for the benchmarks' records).
 pub fn simd_path() -> &'static str {
-    #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") {
-        return "AVX2 (detected at run time)";
+    match cpu_packet_width() {
+        8 => "AVX-512F, eight rays per packet (detected at run time)",
+        4 => "AVX2, four rays per packet (detected at run time)",
+        _ => "ray by ray (no AVX2 detected, or SUNSHAFT_SIMD set)",
     }
-    "the baseline target (no AVX2 detected)"
 }
 
 /// Average finder and crossing counts over every `stride`-th pixel centre (for benchmarks

@@ -1,9 +1,10 @@
-//! Four camera rays against one beam at once, in AVX2 lanes (lane = ray).
+//! Several camera rays against one beam at once, in SIMD lanes (lane = ray): four in AVX2
+//! registers ([`x4`]), eight in AVX-512 registers ([`x8`]), one kernel text for both.
 //!
 //! Neighbouring pixels' rays cross nearly the same beams, and the same way: entering and
-//! leaving through the same sides, with one chord each. So the renderer traces pixels four
-//! at a time ([`super::Tracer::trace4`]): the union of the four rays' candidate beams, and
-//! for each beam this kernel, which does for all four rays what the scalar path
+//! leaving through the same sides, with one chord each. So the renderer traces pixels in
+//! packets ([`super::Tracer::trace_packet`]): the union of the rays' candidate beams, and
+//! for each beam this kernel, which does for all the rays what the scalar path
 //! ([`crate::beam::sweep::pieces`], [`crate::integrate::swept_contribution`]) does for one,
 //! with the beam's data broadcast to every lane. Its only branches are on whole masks
 //! (no lane in the beam: return; no lane with two roots: skip the gaps; ...).
@@ -23,371 +24,397 @@
 
 #![cfg(target_arch = "x86_64")]
 
-use crate::beam::Beam;
-use crate::beam::intersect::Ray;
-use crate::beam::sweep::{MIN_COS, Viewed};
-use crate::integrate::Medium;
-use crate::integrate::sweep::{PhaseConsts, SIMPSON_ACCEPT};
-use crate::simd::{F4, F8, M4};
-
-/// Four rays from the camera, lane by lane.
-#[derive(Clone, Copy)]
-pub struct Rays4 {
-    w: [F4; 3],
-    /// w in f32, twice (lanes 0–3 and 4–7).
-    w8: [F8; 3],
-    r_min: F4,
-    r_max: F4,
-    /// MIN_COS²·|w|² (the conditioning test's scale).
-    scale: F4,
-}
-
-impl Rays4 {
-    /// The rays in lanes (all four from the camera).
-    ///
-    /// # Safety
-    /// The CPU must have AVX2.
-    #[inline]
-    #[target_feature(enable = "avx2")]
-    pub fn new(rays: &[Ray; 4]) -> Rays4 {
-        let [a, b, c, d] = rays;
-        let lanes = |x: [f64; 4]| F4::from_array(x);
-        let w = [
-            lanes([a.dir.x, b.dir.x, c.dir.x, d.dir.x]),
-            lanes([a.dir.y, b.dir.y, c.dir.y, d.dir.y]),
-            lanes([a.dir.z, b.dir.z, c.dir.z, d.dir.z]),
-        ];
-        Rays4 {
-            w,
-            w8: w.map(|w| F8::from_halves(w, w)),
-            r_min: lanes([a.r_min, b.r_min, c.r_min, d.r_min]),
-            r_max: lanes([a.r_max, b.r_max, c.r_max, d.r_max]),
-            scale: lanes(rays.each_ref().map(|r| MIN_COS * MIN_COS * r.dir.length_squared())),
-        }
-    }
-}
-
 /// What the kernel found, lane by lane.
 #[derive(Debug, Clone, Copy)]
-pub struct Beam4 {
+pub struct BeamOut<const N: usize> {
     /// Lanes (bits) whose ray crosses the beam in one piece, found here.
     pub pieces: u32,
     /// Lanes (bits) the caller must trace with the scalar path.
     pub slow: u32,
     /// The piece of each lane in `pieces`: s from s0 to s1, r from r0 to r1.
-    pub s0: [f64; 4],
-    pub s1: [f64; 4],
-    pub r0: [f64; 4],
-    pub r1: [f64; 4],
+    pub s0: [f64; N],
+    pub s1: [f64; N],
+    pub r0: [f64; N],
+    pub r1: [f64; N],
     /// Its value (red, green, blue) where `valued` has the lane: every piece in the physical
     /// model; in the thesis model those whose bM is small in every channel (eq. 3.6 by its
     /// series), the others are left to `integrate::sweep::thesis_piece`.
-    pub value: [[f64; 4]; 3],
+    pub value: [[f64; N]; 3],
     pub valued: u32,
 }
 
-/// Quadratic c0 + c1 x + c2 x², in Horner's order.
-#[inline]
-#[target_feature(enable = "avx2")]
-fn quad(c: &[F4; 3], x: F4) -> F4 {
-    (c[2] * x + c[1]) * x + c[0]
-}
+/// The kernel at one width: `$n` lanes of f64 in `$f`, masks `$m`, and `$h` with twice as
+/// many f32 lanes, compiled for the CPU features `$feature` (the same text for each width;
+/// a macro rather than generics so that every operation inlines into the function compiled
+/// with the features, which `#[inline(always)]` helpers without them would prevent).
+macro_rules! kernel {
+    ($feature:literal, $n:literal, $f:ident, $m:ident, $h:ident) => {
+        use super::BeamOut;
+        use crate::beam::Beam;
+        use crate::beam::intersect::Ray;
+        use crate::beam::sweep::{MIN_COS, Viewed};
+        use crate::integrate::Medium;
+        use crate::integrate::sweep::{PhaseConsts, SIMPSON_ACCEPT};
+        type F = $f;
+        type M = $m;
+        type H = $h;
+        /// Rays per call.
+        pub const N: usize = $n;
+        /// The CPU features the kernel needs.
+        pub const FEATURE: &str = $feature;
 
-/// `beam` against the four `rays`, lane i in s ∈ `[s_lo[i], s_hi[i]]` (an empty range for a
-/// lane whose ray does not meet the beam's segments), with the pieces' values by Simpson's
-/// rule (`physical`) or by eq. 3.6 (the thesis model).
-///
-/// # Safety
-/// The CPU must have AVX2.
-#[inline]
-#[target_feature(enable = "avx2")]
-pub fn beam4(
-    beam: &Beam,
-    view: &Viewed,
-    rays: &Rays4,
-    s_range: (glam::Vec4, glam::Vec4),
-    medium: &Medium,
-    physical: bool,
-) -> Beam4 {
-    let v = F4::splat;
-    let (zero, nan, inf) = (v(0.0), v(f64::NAN), v(f64::INFINITY));
-    // Sweep::from_view: u_k and G.
-    let [wx, wy, wz] = rays.w;
-    let (mx, my, mz) = view.components();
-    let f = |i: usize| (wx * v(mx[i]) + wy * v(my[i])) + wz * v(mz[i]);
-    let u = [[f(0), f(1), f(2)], [f(3), f(4), f(5)], [f(6), f(7), f(8)]];
-    let g = [(u[0][0] + u[1][0]) + u[2][0], (u[0][1] + u[1][1]) + u[2][1], (u[0][2] + u[1][2]) + u[2][2]];
-    let h = view.h();
-    // sweep::edges, lane by lane.
-    let s_lo = F4::from_f32(s_range.0).max(zero);
-    let s_hi = F4::from_f32(s_range.1).min(v(beam.s_max));
-    let active = s_lo.lt(s_hi);
-    let mut slow = M4::none();
-    // Per edge function: its sign at s_lo, and its roots in range, ra < rb (rb NaN unless
-    // there are two, ra NaN if there are none).
-    let mut sign = [slow; 3];
-    let (mut ra, mut rb) = ([nan; 3], [nan; 3]);
-    for k in 0..3 {
-        let [a, b, c] = u[k];
-        let (f_lo, f_hi) = (a + s_lo * (b + s_lo * c), a + s_hi * (b + s_hi * c));
-        let c2 = v(2.0) * c;
-        let (d_lo, d_hi) = (b + c2 * s_lo, b + c2 * s_hi);
-        let extremum_inside = d_lo.lt(zero) & d_hi.gt(zero) | d_lo.gt(zero) & d_hi.lt(zero);
-        let may_vanish = !(f_lo.gt(zero) & f_hi.gt(zero) | f_lo.lt(zero) & f_hi.lt(zero)) | extremum_inside;
-        let disc = b * b - v(4.0) * c * a;
-        let q = v(-0.5) * (b + disc.max(zero).sqrt().copysign(b));
-        let inv_qc = v(1.0) / (q * c);
-        let (x0, x1) = (q * q * inv_qc, a * c * inv_qc);
-        let linear = c.eq(zero);
-        // Only a beam whose vertex directions are parallel has c2 = 0: skip the division
-        // where no lane needs it.
-        let lin = if linear.bits() != 0 { -a / b } else { nan };
-        let no_real = disc.lt(zero);
-        let double_zero = q.eq(zero);
-        let p0 = linear.select(lin, no_real.select(nan, double_zero.select(zero, x0)));
-        let p1 = linear.select(nan, no_real.select(nan, double_zero.select(zero, x1)));
-        let (below0, below1) = (p0.le(s_lo), p1.le(s_lo));
-        let by_roots = linear.pick(below0.same(b.gt(zero)), c.gt(zero).same(below0.same(below1)));
-        sign[k] = may_vanish.pick(by_roots, f_lo.gt(zero));
-        let keep = |x: F4| (may_vanish & x.gt(s_lo) & x.lt(s_hi)).select(x, nan);
-        let (r0, r1) = (keep(p0), keep(p1));
-        let two = !(r0.is_nan() | r1.is_nan());
-        ra[k] = two.select(r0.min(r1), r0.is_nan().select(r1, r0));
-        rb[k] = two.select(r0.max(r1), nan);
-    }
-    // Cuts within the sliver tolerance of each other: where the sweep is ill-conditioned
-    // between them, the scalar path hands the beam over; next to a range end, always.
-    let eps = v(1e-6 * (1.0 + beam.s_max));
-    let [n0, n1, n2] = beam.c_len;
-    let c = |i: usize, m: usize| v(beam.c[m][i]);
-    // Conditioning::ill.
-    let ill = |s: F4, gs: F4| {
-        let bound = (v(n2) * s + v(n1)) * s + v(n0);
-        let g2 = gs * gs;
-        let maybe = g2.lt(rays.scale * bound * bound);
-        if maybe.bits() == 0 {
-            // Settled by the bound in every lane (nearly always): no cross product.
-            return maybe;
+        /// Rays from the camera, lane by lane.
+        #[derive(Clone, Copy)]
+        pub struct Rays {
+            w: [F; 3],
+            /// w in f32, twice (the low and the high half of the f32 lanes).
+            w8: [H; 3],
+            r_min: F,
+            r_max: F,
+            /// MIN_COS²·|w|² (the conditioning test's scale).
+            scale: F,
         }
-        let (x, y, z) = (
-            c(0, 0) + s * (c(0, 1) + s * c(0, 2)),
-            c(1, 0) + s * (c(1, 1) + s * c(1, 2)),
-            c(2, 0) + s * (c(2, 1) + s * c(2, 2)),
-        );
-        maybe & g2.lt(rays.scale * ((x * x + y * y) + z * z))
-    };
-    slow = slow | (s_hi - s_lo).le(eps);
-    let roots = [ra[0], ra[1], ra[2], rb[0], rb[1], rb[2]];
-    // rb is NaN in most lanes: the pairs with it only where some lane has two roots.
-    let count = if (!(rb[0].is_nan() & rb[1].is_nan() & rb[2].is_nan())).bits() != 0 { 6 } else { 3 };
-    for i in 0..count {
-        let x = roots[i];
-        slow = slow | (x - s_lo).le(eps) | (s_hi - x).le(eps);
-        for &y in &roots[i + 1..count] {
-            let narrow = (x - y).abs().le(eps);
-            if narrow.bits() != 0 {
-                let m = v(0.5) * (x + y);
-                slow = slow | narrow & ill(m, quad(&g, m));
+
+        impl Rays {
+            /// The rays in lanes (all from the camera).
+            ///
+            /// # Safety
+            /// The CPU must have the kernel's features (see the module's `FEATURE`).
+            #[inline]
+            #[target_feature(enable = $feature)]
+            pub fn new(rays: &[Ray; N]) -> Rays {
+                let lanes = |f: &dyn Fn(&Ray) -> f64| F::from_array(std::array::from_fn(|k| f(&rays[k])));
+                let w = [lanes(&|r| r.dir.x), lanes(&|r| r.dir.y), lanes(&|r| r.dir.z)];
+                Rays {
+                    w,
+                    w8: w.map(|w| H::from_halves(w, w)),
+                    r_min: lanes(&|r| r.r_min),
+                    r_max: lanes(&|r| r.r_max),
+                    scale: lanes(&|r| MIN_COS * MIN_COS * r.dir.length_squared()),
+                }
             }
         }
-    }
-    // The set where all u_k have the sign τ (+ or −): each u_k has it on an interval
-    // [lo, hi], or, with two roots and sign τ at s_lo, outside the gap (ra, rb).
-    let on_sign = |tau: bool| {
-        let (mut lo, mut hi) = (s_lo, s_hi);
-        let mut gaps = [(inf, inf); 3];
-        for k in 0..3 {
-            let same = if tau { sign[k] } else { !sign[k] };
-            let (none, two) = (ra[k].is_nan(), !rb[k].is_nan());
-            lo = lo.max(same.select(s_lo, none.select(inf, ra[k])));
-            hi = hi.min(same.select((none | two).select(s_hi, ra[k]), two.select(rb[k], s_hi)));
-            gaps[k] = ((same & two).select(ra[k], inf), (same & two).select(rb[k], inf));
+
+        /// Quadratic c0 + c1 x + c2 x², in Horner's order.
+        #[inline]
+        #[target_feature(enable = $feature)]
+        fn quad(c: &[F; 3], x: F) -> F {
+            (c[2] * x + c[1]) * x + c[0]
         }
-        // Cut out the gaps; a gap strictly inside leaves two intervals (→ scalar path).
-        // Without two roots in any lane all gaps are empty, and cutting them changes nothing.
-        let mut split = M4::none();
-        for (ga, gb) in gaps.into_iter().take(if count == 6 { 3 } else { 0 }) {
-            let (l_hi, r_lo) = (hi.min(ga), lo.max(gb));
-            let (left, right) = (lo.lt(l_hi), r_lo.lt(hi));
-            split = split | left & right;
-            (lo, hi) = (left.select(lo, r_lo), left.select(l_hi, hi));
+
+        /// `beam` against the `N` `rays`, lane i in s ∈ `[s_lo[i], s_hi[i]]` (lanes 0–3 in the
+        /// first vector, 4–7 in the second; an empty range for a lane whose ray does not meet
+        /// the beam's segments), with the pieces' values by Simpson's rule (`physical`) or by
+        /// eq. 3.6 (the thesis model).
+        ///
+        /// # Safety
+        /// The CPU must have the kernel's features (see the module's `FEATURE`).
+        #[inline]
+        #[target_feature(enable = $feature)]
+        pub fn beam(
+            beam: &Beam,
+            view: &Viewed,
+            rays: &Rays,
+            s_range: (&[glam::Vec4; 2], &[glam::Vec4; 2]),
+            medium: &Medium,
+            physical: bool,
+        ) -> BeamOut<N> {
+            let v = F::splat;
+            let (zero, nan, inf) = (v(0.0), v(f64::NAN), v(f64::INFINITY));
+            // Sweep::from_view: u_k and G.
+            let [wx, wy, wz] = rays.w;
+            let (mx, my, mz) = view.components();
+            let f = |i: usize| (wx * v(mx[i]) + wy * v(my[i])) + wz * v(mz[i]);
+            let u = [[f(0), f(1), f(2)], [f(3), f(4), f(5)], [f(6), f(7), f(8)]];
+            let g = [(u[0][0] + u[1][0]) + u[2][0], (u[0][1] + u[1][1]) + u[2][1], (u[0][2] + u[1][2]) + u[2][2]];
+            let h = view.h();
+            // sweep::edges, lane by lane.
+            let s_lo = F::lanes_f32(s_range.0).max(zero);
+            let s_hi = F::lanes_f32(s_range.1).min(v(beam.s_max));
+            let active = s_lo.lt(s_hi);
+            let mut slow = M::none();
+            // Per edge function: its sign at s_lo, and its roots in range, ra < rb (rb NaN unless
+            // there are two, ra NaN if there are none).
+            let mut sign = [slow; 3];
+            let (mut ra, mut rb) = ([nan; 3], [nan; 3]);
+            for k in 0..3 {
+                let [a, b, c] = u[k];
+                let (f_lo, f_hi) = (a + s_lo * (b + s_lo * c), a + s_hi * (b + s_hi * c));
+                let c2 = v(2.0) * c;
+                let (d_lo, d_hi) = (b + c2 * s_lo, b + c2 * s_hi);
+                let extremum_inside = d_lo.lt(zero) & d_hi.gt(zero) | d_lo.gt(zero) & d_hi.lt(zero);
+                let may_vanish = !(f_lo.gt(zero) & f_hi.gt(zero) | f_lo.lt(zero) & f_hi.lt(zero)) | extremum_inside;
+                let disc = b * b - v(4.0) * c * a;
+                let q = v(-0.5) * (b + disc.max(zero).sqrt().copysign(b));
+                let inv_qc = v(1.0) / (q * c);
+                let (x0, x1) = (q * q * inv_qc, a * c * inv_qc);
+                let linear = c.eq(zero);
+                // Only a beam whose vertex directions are parallel has c2 = 0: skip the division
+                // where no lane needs it.
+                let lin = if linear.bits() != 0 { -a / b } else { nan };
+                let no_real = disc.lt(zero);
+                let double_zero = q.eq(zero);
+                let p0 = linear.select(lin, no_real.select(nan, double_zero.select(zero, x0)));
+                let p1 = linear.select(nan, no_real.select(nan, double_zero.select(zero, x1)));
+                let (below0, below1) = (p0.le(s_lo), p1.le(s_lo));
+                let by_roots = linear.pick(below0.same(b.gt(zero)), c.gt(zero).same(below0.same(below1)));
+                sign[k] = may_vanish.pick(by_roots, f_lo.gt(zero));
+                let keep = |x: F| (may_vanish & x.gt(s_lo) & x.lt(s_hi)).select(x, nan);
+                let (r0, r1) = (keep(p0), keep(p1));
+                let two = !(r0.is_nan() | r1.is_nan());
+                ra[k] = two.select(r0.min(r1), r0.is_nan().select(r1, r0));
+                rb[k] = two.select(r0.max(r1), nan);
+            }
+            // Cuts within the sliver tolerance of each other: where the sweep is ill-conditioned
+            // between them, the scalar path hands the beam over; next to a range end, always.
+            let eps = v(1e-6 * (1.0 + beam.s_max));
+            let [n0, n1, n2] = beam.c_len;
+            let c = |i: usize, m: usize| v(beam.c[m][i]);
+            // Conditioning::ill.
+            let ill = |s: F, gs: F| {
+                let bound = (v(n2) * s + v(n1)) * s + v(n0);
+                let g2 = gs * gs;
+                let maybe = g2.lt(rays.scale * bound * bound);
+                if maybe.bits() == 0 {
+                    // Settled by the bound in every lane (nearly always): no cross product.
+                    return maybe;
+                }
+                let (x, y, z) = (
+                    c(0, 0) + s * (c(0, 1) + s * c(0, 2)),
+                    c(1, 0) + s * (c(1, 1) + s * c(1, 2)),
+                    c(2, 0) + s * (c(2, 1) + s * c(2, 2)),
+                );
+                maybe & g2.lt(rays.scale * ((x * x + y * y) + z * z))
+            };
+            slow = slow | (s_hi - s_lo).le(eps);
+            let roots = [ra[0], ra[1], ra[2], rb[0], rb[1], rb[2]];
+            // rb is NaN in most lanes: the pairs with it only where some lane has two roots.
+            let count = if (!(rb[0].is_nan() & rb[1].is_nan() & rb[2].is_nan())).bits() != 0 { 6 } else { 3 };
+            for i in 0..count {
+                let x = roots[i];
+                slow = slow | (x - s_lo).le(eps) | (s_hi - x).le(eps);
+                for &y in &roots[i + 1..count] {
+                    let narrow = (x - y).abs().le(eps);
+                    if narrow.bits() != 0 {
+                        let m = v(0.5) * (x + y);
+                        slow = slow | narrow & ill(m, quad(&g, m));
+                    }
+                }
+            }
+            // The set where all u_k have the sign τ (+ or −): each u_k has it on an interval
+            // [lo, hi], or, with two roots and sign τ at s_lo, outside the gap (ra, rb).
+            let on_sign = |tau: bool| {
+                let (mut lo, mut hi) = (s_lo, s_hi);
+                let mut gaps = [(inf, inf); 3];
+                for k in 0..3 {
+                    let same = if tau { sign[k] } else { !sign[k] };
+                    let (none, two) = (ra[k].is_nan(), !rb[k].is_nan());
+                    lo = lo.max(same.select(s_lo, none.select(inf, ra[k])));
+                    hi = hi.min(same.select((none | two).select(s_hi, ra[k]), two.select(rb[k], s_hi)));
+                    gaps[k] = ((same & two).select(ra[k], inf), (same & two).select(rb[k], inf));
+                }
+                // Cut out the gaps; a gap strictly inside leaves two intervals (→ scalar path).
+                // Without two roots in any lane all gaps are empty, and cutting them changes nothing.
+                let mut split = M::none();
+                for (ga, gb) in gaps.into_iter().take(if count == 6 { 3 } else { 0 }) {
+                    let (l_hi, r_lo) = (hi.min(ga), lo.max(gb));
+                    let (left, right) = (lo.lt(l_hi), r_lo.lt(hi));
+                    split = split | left & right;
+                    (lo, hi) = (left.select(lo, r_lo), left.select(l_hi, hi));
+                }
+                (lo, hi, split)
+            };
+            let (a_pos, b_pos, split_pos) = on_sign(true);
+            let (a_neg, b_neg, split_neg) = on_sign(false);
+            let (pos, neg) = (a_pos.lt(b_pos), a_neg.lt(b_neg));
+            slow = slow | pos & neg | split_pos | split_neg;
+            let (sa, sb) = (pos.select(a_pos, a_neg), pos.select(b_pos, b_neg));
+            // An inside stretch no longer than `tiny` is dropped (as pieces_on does).
+            let inside = (pos | neg) & (sb - sa).gt(v(1e-13 * (1.0 + beam.s_max)));
+            if (inside & active).bits() == 0 {
+                // No ray is in the beam (a third of the calls): nothing more to find.
+                let none = [0.0; N];
+                return BeamOut {
+                    pieces: 0,
+                    valued: 0,
+                    slow: (active & slow).bits(),
+                    s0: none,
+                    s1: none,
+                    r0: none,
+                    r1: none,
+                    value: [none; 3],
+                };
+            }
+            // add_interval: the conditioning at both ends and the middle; G and 1/G there serve
+            // r and the integrand too.
+            let mid = v(0.5) * (sa + sb);
+            let nodes = [sa, mid, sb];
+            let gn = nodes.map(|x| quad(&g, x));
+            slow = slow | inside & (ill(sa, gn[0]) | ill(mid, gn[1]) | ill(sb, gn[2]));
+            // interval: the fold band, where the chord may turn back, unless surely not.
+            let (fold_lo, fold_hi) = (sa.max(v(beam.s_fold)), sb.min(v(beam.s_fold_end)));
+            let band = inside & fold_lo.le(fold_hi);
+            if band.bits() != 0 {
+                slow = slow | band & !surely_monotone(&h, &g, fold_lo, fold_hi);
+            }
+            // clip: r at the ends (Sweep::r_at), inside the ray's range.
+            let inv = gn.map(|g| v(1.0) / g);
+            let r = [0, 1, 2].map(|i| {
+                let x = nodes[i];
+                -(((v(h[3]) * x + v(h[2])) * x + v(h[1])) * x + v(h[0])) * inv[i]
+            });
+            let (r0, r1) = (r[0], r[2]);
+            slow = slow | inside & !(r0.is_finite() & r1.is_finite());
+            let overlaps = r0.max(r1).gt(rays.r_min) & r0.min(r1).lt(rays.r_max);
+            for limit in [rays.r_min, rays.r_max] {
+                slow = slow | inside & overlaps & ((r0 - limit) * (r1 - limit)).lt(zero);
+            }
+            let mut piece = active & inside & overlaps & !slow;
+            let mut value = [[0.0; N]; 3];
+            if physical && piece.bits() != 0 {
+                // physical_piece: Simpson's rule on the nodes, checked against the trapezoid rule.
+                // weight_and_path, lane = ray: λ and r in f64, the weight in f32 with nodes a and m
+                // in one register of eight lanes, node b (twice) in another.
+                let l = [0, 1, 2].map(|i| [0, 1, 2].map(|k| quad(&u[k], nodes[i]) * inv[i]));
+                let pair = |i: usize, j: usize, f: &dyn Fn(usize) -> F| H::from_halves(f(i), f(j));
+                let tf = [0, 1, 2].map(|i| [0, 1, 2].map(|c| H::splat(beam.t[i][c] as f32)));
+                let k = PhaseConsts::new(medium.phase_g).k.map(|k| H::splat(k));
+                let weight_at = |i: usize, j: usize| {
+                    let lk = |k: usize| pair(i, j, &|n| l[n][k]);
+                    let (l0, l1, l2) = (lk(0), lk(1), lk(2));
+                    let d = [0, 1, 2].map(|c| (l0 * tf[0][c] + l1 * tf[1][c]) + l2 * tf[2][c]);
+                    let w = &rays.w8;
+                    let dl = ((d[0] * d[0] + d[1] * d[1]) + d[2] * d[2]).sqrt();
+                    let dw = (d[0] * w[0] + d[1] * w[1]) + d[2] * w[2];
+                    let q = dl / (k[0] * dl + k[1] * dw);
+                    let inv_abs = pair(i, j, &|n| inv[n].abs());
+                    (((((k[2] * inv_abs) * dl) * q) * q.sqrt()).halves(), dl.halves())
+                };
+                let ((wa, wm), (dla, dlm)) = weight_at(0, 1);
+                let ((wb, _), (dlb, _)) = weight_at(2, 2);
+                let weight = [wa, wm, wb];
+                let path = [r[0] + sa * dla, r[1] + mid * dlm, r[2] + sb * dlb];
+                let (amplitude, sigma) = (medium.sigma_s * beam.flux, medium.sigma_t);
+                let (amp, sig) = ([amplitude.x, amplitude.y, amplitude.z], [sigma.x, sigma.y, sigma.z]);
+                // The attenuations (integrand_at_nodes: the exponent in f64, then f32 lanes): nodes
+                // a and m of each channel in one register, node b of two channels in another.
+                let arg = |c: usize, i: usize| -v(sig[c]) * path[i];
+                let att = [0, 1, 2].map(|c| H::from_halves(arg(c, 0), arg(c, 1)).exp().halves());
+                let (b01, b22) = (
+                    H::from_halves(arg(0, 2), arg(1, 2)).exp().halves(),
+                    H::from_halves(arg(2, 2), arg(2, 2)).exp().halves(),
+                );
+                let att_b = [b01.0, b01.1, b22.0];
+                let len = sb - sa;
+                let mut accept = piece;
+                for c in 0..3 {
+                    let f = |i: usize, e: F| (v(amp[c]) * weight[i]) * e;
+                    let (fa, fm, fb) = (f(0, att[c].0), f(1, att[c].1), f(2, att_b[c]));
+                    let simpson = ((fa + v(4.0) * fm) + fb) * (len / v(6.0));
+                    let trapezoid = (fa + fb) * (v(0.5) * len);
+                    accept = accept
+                        & (simpson - trapezoid).abs().le(v(SIMPSON_ACCEPT) * simpson.abs())
+                        & simpson.is_finite();
+                    value[c] = simpson.to_array();
+                }
+                slow = slow | piece & !accept;
+                piece = piece & accept;
+            }
+            let valued = if physical {
+                piece.bits()
+            } else if piece.bits() != 0 {
+                let (v3, small) = thesis(beam, medium, [sa, sb, r0, r1]);
+                value = v3;
+                (piece & small).bits()
+            } else {
+                0
+            };
+            BeamOut {
+                valued,
+                pieces: piece.bits(),
+                slow: (active & slow).bits(),
+                s0: sa.to_array(),
+                s1: sb.to_array(),
+                r0: r0.to_array(),
+                r1: r1.to_array(),
+                value,
+            }
         }
-        (lo, hi, split)
+
+        /// The thesis model on each lane's piece [s0, s1] (r from r0 to r1): `thesis_piece` and
+        /// eq. 3.6 (`integrate::thesis::eq_3_6`) lane = ray, the same operations, for the lanes where
+        /// every channel's bM is below 0.5 (its series; the mask says which).
+        #[inline]
+        #[target_feature(enable = $feature)]
+        fn thesis(beam: &Beam, medium: &Medium, [s0, s1, r0, r1]: [F; 4]) -> ([[f64; N]; 3], M) {
+            use crate::integrate::thesis::{SERIES_G1, SERIES_G2};
+            let v = F::splat;
+            // In increasing r.
+            let forward = r0.le(r1);
+            let (ra, sa, rb, sb) =
+                (forward.select(r0, r1), forward.select(s0, s1), forward.select(r1, r0), forward.select(s1, s0));
+            // |A_s| / |A_c(s)| = area / (0.5 |e1 × e2(s)|).
+            let ratio = |s: F| {
+                let c = |i: usize| v(beam.c[0][i]) + s * (v(beam.c[1][i]) + s * v(beam.c[2][i]));
+                let (x, y, z) = (c(0), c(1), c(2));
+                v(beam.area) / (v(0.5) * ((x * x + y * y) + z * z).sqrt())
+            };
+            let (qa, qb) = (ratio(sa), ratio(sb));
+            let m = ((rb - ra) + sb) - sa;
+            let (e, b) = (medium.irradiance, medium.sigma_t);
+            let (e, b) = ([e.x, e.y, e.z], [b.x, b.y, b.z]);
+            let k = b.map(|b| v(b) * m);
+            let small = k[0].abs().lt(v(0.5)) & k[1].abs().lt(v(0.5)) & k[2].abs().lt(v(0.5));
+            let series = |k: F, c: &[f64; 16]| c.iter().rev().fold(v(0.0), |acc, &cn| acc * -k + v(cn));
+            // The attenuation to the entry, e^{−b(r1+s1)}, in f32 lanes (exp_rgb).
+            let arg = |c: usize| -v(b[c]) * (ra + sa);
+            let (a01, a22) =
+                (H::from_halves(arg(0), arg(1)).exp().halves(), H::from_halves(arg(2), arg(2)).exp().halves());
+            let att = [a01.0, a01.1, a22.0];
+            let mut out = [[0.0; N]; 3];
+            for c in 0..3 {
+                let (l1, l2) = (v(e[c]) * qa, v(e[c]) * qb);
+                let (g1, g2) = (series(k[c], &SERIES_G1), series(k[c], &SERIES_G2));
+                out[c] = ((((rb - ra) * v(b[c])) * att[c]) * (l1 * g1 + (l2 - l1) * g2)).to_array();
+            }
+            (out, small)
+        }
+
+        /// `poly::surely_monotone`, lane = ray (the same operations).
+        #[inline]
+        #[target_feature(enable = $feature)]
+        fn surely_monotone(h: &[f64; 4], g: &[F; 3], lo: F, hi: F) -> M {
+            let v = F::splat;
+            let t = [
+                v(h[1]) * g[0] - v(h[0]) * g[1],
+                v(2.0) * (v(h[2]) * g[0] - v(h[0]) * g[2]),
+                (v(h[2]) * g[1] + v(3.0) * (v(h[3]) * g[0])) - v(h[1]) * g[2],
+                v(2.0) * (v(h[3]) * g[1]),
+                v(h[3]) * g[2],
+            ];
+            let (m, w) = (v(0.5) * (lo + hi), v(0.5) * (hi - lo));
+            let mut d = t;
+            for i in 0..4 {
+                for j in (i..4).rev() {
+                    d[j] = d[j] + m * d[j + 1];
+                }
+            }
+            let x = lo.abs().max(hi.abs());
+            let size = (((t[4].abs() * x + t[3].abs()) * x + t[2].abs()) * x + t[1].abs()) * x + t[0].abs();
+            let bound = (((d[4].abs() * w + d[3].abs()) * w + d[2].abs()) * w + d[1].abs()) * w;
+            d[0].abs().gt(bound + v(1e-13) * size)
+        }
     };
-    let (a_pos, b_pos, split_pos) = on_sign(true);
-    let (a_neg, b_neg, split_neg) = on_sign(false);
-    let (pos, neg) = (a_pos.lt(b_pos), a_neg.lt(b_neg));
-    slow = slow | pos & neg | split_pos | split_neg;
-    let (sa, sb) = (pos.select(a_pos, a_neg), pos.select(b_pos, b_neg));
-    // An inside stretch no longer than `tiny` is dropped (as pieces_on does).
-    let inside = (pos | neg) & (sb - sa).gt(v(1e-13 * (1.0 + beam.s_max)));
-    if (inside & active).bits() == 0 {
-        // No ray is in the beam (a third of the calls): nothing more to find.
-        let none = [0.0; 4];
-        return Beam4 {
-            pieces: 0,
-            valued: 0,
-            slow: (active & slow).bits(),
-            s0: none,
-            s1: none,
-            r0: none,
-            r1: none,
-            value: [none; 3],
-        };
-    }
-    // add_interval: the conditioning at both ends and the middle; G and 1/G there serve
-    // r and the integrand too.
-    let mid = v(0.5) * (sa + sb);
-    let nodes = [sa, mid, sb];
-    let gn = nodes.map(|x| quad(&g, x));
-    slow = slow | inside & (ill(sa, gn[0]) | ill(mid, gn[1]) | ill(sb, gn[2]));
-    // interval: the fold band, where the chord may turn back, unless surely not.
-    let (fold_lo, fold_hi) = (sa.max(v(beam.s_fold)), sb.min(v(beam.s_fold_end)));
-    let band = inside & fold_lo.le(fold_hi);
-    if band.bits() != 0 {
-        slow = slow | band & !surely_monotone(&h, &g, fold_lo, fold_hi);
-    }
-    // clip: r at the ends (Sweep::r_at), inside the ray's range.
-    let inv = gn.map(|g| v(1.0) / g);
-    let r = [0, 1, 2].map(|i| {
-        let x = nodes[i];
-        -(((v(h[3]) * x + v(h[2])) * x + v(h[1])) * x + v(h[0])) * inv[i]
-    });
-    let (r0, r1) = (r[0], r[2]);
-    slow = slow | inside & !(r0.is_finite() & r1.is_finite());
-    let overlaps = r0.max(r1).gt(rays.r_min) & r0.min(r1).lt(rays.r_max);
-    for limit in [rays.r_min, rays.r_max] {
-        slow = slow | inside & overlaps & ((r0 - limit) * (r1 - limit)).lt(zero);
-    }
-    let mut piece = active & inside & overlaps & !slow;
-    let mut value = [[0.0; 4]; 3];
-    if physical && piece.bits() != 0 {
-        // physical_piece: Simpson's rule on the nodes, checked against the trapezoid rule.
-        // weight_and_path, lane = ray: λ and r in f64, the weight in f32 with nodes a and m
-        // in one register of eight lanes, node b (twice) in another.
-        let l = [0, 1, 2].map(|i| [0, 1, 2].map(|k| quad(&u[k], nodes[i]) * inv[i]));
-        let pair = |i: usize, j: usize, f: &dyn Fn(usize) -> F4| F8::from_halves(f(i), f(j));
-        let tf = [0, 1, 2].map(|i| [0, 1, 2].map(|c| F8::splat(beam.t[i][c] as f32)));
-        let k = PhaseConsts::new(medium.phase_g).k.map(|k| F8::splat(k));
-        let weight_at = |i: usize, j: usize| {
-            let lk = |k: usize| pair(i, j, &|n| l[n][k]);
-            let (l0, l1, l2) = (lk(0), lk(1), lk(2));
-            let d = [0, 1, 2].map(|c| (l0 * tf[0][c] + l1 * tf[1][c]) + l2 * tf[2][c]);
-            let w = &rays.w8;
-            let dl = ((d[0] * d[0] + d[1] * d[1]) + d[2] * d[2]).sqrt();
-            let dw = (d[0] * w[0] + d[1] * w[1]) + d[2] * w[2];
-            let q = dl / (k[0] * dl + k[1] * dw);
-            let inv_abs = pair(i, j, &|n| inv[n].abs());
-            (((((k[2] * inv_abs) * dl) * q) * q.sqrt()).halves(), dl.halves())
-        };
-        let ((wa, wm), (dla, dlm)) = weight_at(0, 1);
-        let ((wb, _), (dlb, _)) = weight_at(2, 2);
-        let weight = [wa, wm, wb];
-        let path = [r[0] + sa * dla, r[1] + mid * dlm, r[2] + sb * dlb];
-        let (amplitude, sigma) = (medium.sigma_s * beam.flux, medium.sigma_t);
-        let (amp, sig) = ([amplitude.x, amplitude.y, amplitude.z], [sigma.x, sigma.y, sigma.z]);
-        // The attenuations (integrand_at_nodes: the exponent in f64, then f32 lanes): nodes
-        // a and m of each channel in one register, node b of two channels in another.
-        let arg = |c: usize, i: usize| -v(sig[c]) * path[i];
-        let att = [0, 1, 2].map(|c| F8::from_halves(arg(c, 0), arg(c, 1)).exp().halves());
-        let (b01, b22) = (
-            F8::from_halves(arg(0, 2), arg(1, 2)).exp().halves(),
-            F8::from_halves(arg(2, 2), arg(2, 2)).exp().halves(),
-        );
-        let att_b = [b01.0, b01.1, b22.0];
-        let len = sb - sa;
-        let mut accept = piece;
-        for c in 0..3 {
-            let f = |i: usize, e: F4| (v(amp[c]) * weight[i]) * e;
-            let (fa, fm, fb) = (f(0, att[c].0), f(1, att[c].1), f(2, att_b[c]));
-            let simpson = ((fa + v(4.0) * fm) + fb) * (len / v(6.0));
-            let trapezoid = (fa + fb) * (v(0.5) * len);
-            accept = accept & (simpson - trapezoid).abs().le(v(SIMPSON_ACCEPT) * simpson.abs()) & simpson.is_finite();
-            value[c] = simpson.to_array();
-        }
-        slow = slow | piece & !accept;
-        piece = piece & accept;
-    }
-    let valued = if physical {
-        piece.bits()
-    } else if piece.bits() != 0 {
-        let (v3, small) = thesis(beam, medium, [sa, sb, r0, r1]);
-        value = v3;
-        (piece & small).bits()
-    } else {
-        0
-    };
-    Beam4 {
-        valued,
-        pieces: piece.bits(),
-        slow: (active & slow).bits(),
-        s0: sa.to_array(),
-        s1: sb.to_array(),
-        r0: r0.to_array(),
-        r1: r1.to_array(),
-        value,
-    }
 }
 
-/// The thesis model on each lane's piece [s0, s1] (r from r0 to r1): `thesis_piece` and
-/// eq. 3.6 (`integrate::thesis::eq_3_6`) lane = ray, the same operations, for the lanes where
-/// every channel's bM is below 0.5 (its series; the mask says which).
-#[inline]
-#[target_feature(enable = "avx2")]
-fn thesis(beam: &Beam, medium: &Medium, [s0, s1, r0, r1]: [F4; 4]) -> ([[f64; 4]; 3], M4) {
-    use crate::integrate::thesis::{SERIES_G1, SERIES_G2};
-    let v = F4::splat;
-    // In increasing r.
-    let forward = r0.le(r1);
-    let (ra, sa, rb, sb) =
-        (forward.select(r0, r1), forward.select(s0, s1), forward.select(r1, r0), forward.select(s1, s0));
-    // |A_s| / |A_c(s)| = area / (0.5 |e1 × e2(s)|).
-    let ratio = |s: F4| {
-        let c = |i: usize| v(beam.c[0][i]) + s * (v(beam.c[1][i]) + s * v(beam.c[2][i]));
-        let (x, y, z) = (c(0), c(1), c(2));
-        v(beam.area) / (v(0.5) * ((x * x + y * y) + z * z).sqrt())
-    };
-    let (qa, qb) = (ratio(sa), ratio(sb));
-    let m = ((rb - ra) + sb) - sa;
-    let (e, b) = (medium.irradiance, medium.sigma_t);
-    let (e, b) = ([e.x, e.y, e.z], [b.x, b.y, b.z]);
-    let k = b.map(|b| v(b) * m);
-    let small = k[0].abs().lt(v(0.5)) & k[1].abs().lt(v(0.5)) & k[2].abs().lt(v(0.5));
-    let series = |k: F4, c: &[f64; 16]| c.iter().rev().fold(v(0.0), |acc, &cn| acc * -k + v(cn));
-    // The attenuation to the entry, e^{−b(r1+s1)}, in f32 lanes (exp_rgb).
-    let arg = |c: usize| -v(b[c]) * (ra + sa);
-    let (a01, a22) = (F8::from_halves(arg(0), arg(1)).exp().halves(), F8::from_halves(arg(2), arg(2)).exp().halves());
-    let att = [a01.0, a01.1, a22.0];
-    let mut out = [[0.0; 4]; 3];
-    for c in 0..3 {
-        let (l1, l2) = (v(e[c]) * qa, v(e[c]) * qb);
-        let (g1, g2) = (series(k[c], &SERIES_G1), series(k[c], &SERIES_G2));
-        out[c] = ((((rb - ra) * v(b[c])) * att[c]) * (l1 * g1 + (l2 - l1) * g2)).to_array();
-    }
-    (out, small)
+/// Four rays at once, in AVX2 registers.
+pub mod x4 {
+    use crate::simd::{F4, F8, M4};
+    kernel!("avx2", 4, F4, M4, F8);
 }
 
-/// `poly::surely_monotone`, lane = ray (the same operations).
-#[inline]
-#[target_feature(enable = "avx2")]
-fn surely_monotone(h: &[f64; 4], g: &[F4; 3], lo: F4, hi: F4) -> M4 {
-    let v = F4::splat;
-    let t = [
-        v(h[1]) * g[0] - v(h[0]) * g[1],
-        v(2.0) * (v(h[2]) * g[0] - v(h[0]) * g[2]),
-        (v(h[2]) * g[1] + v(3.0) * (v(h[3]) * g[0])) - v(h[1]) * g[2],
-        v(2.0) * (v(h[3]) * g[1]),
-        v(h[3]) * g[2],
-    ];
-    let (m, w) = (v(0.5) * (lo + hi), v(0.5) * (hi - lo));
-    let mut d = t;
-    for i in 0..4 {
-        for j in (i..4).rev() {
-            d[j] = d[j] + m * d[j + 1];
-        }
-    }
-    let x = lo.abs().max(hi.abs());
-    let size = (((t[4].abs() * x + t[3].abs()) * x + t[2].abs()) * x + t[1].abs()) * x + t[0].abs();
-    let bound = (((d[4].abs() * w + d[3].abs()) * w + d[2].abs()) * w + d[1].abs()) * w;
-    d[0].abs().gt(bound + v(1e-13) * size)
+/// Eight rays at once, in AVX-512 registers.
+pub mod x8 {
+    use crate::simd::avx512::{D8, K8, S16};
+    kernel!("avx512f", 8, D8, K8, S16);
 }

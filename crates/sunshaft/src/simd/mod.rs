@@ -1,5 +1,5 @@
-//! Four f64 lanes in one AVX register, for the kernels that run four rays side by side
-//! ([`crate::render::packet`]).
+//! Four f64 lanes in one AVX register, for the kernel that runs four rays side by side
+//! ([`crate::render::packet`]); eight in one AVX-512 register in [`avx512`].
 //!
 //! Written by hand because the SIMD crates pick their instructions when they are compiled
 //! (`wide` follows the crate's `target-feature` flags, `std::simd` is not stable), while the
@@ -15,6 +15,8 @@
 //! a kernel that repeats the scalar code's operations in its order gives the same bits.
 
 #![cfg(target_arch = "x86_64")]
+
+pub mod avx512;
 
 use std::arch::x86_64::*;
 use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
@@ -52,14 +54,15 @@ impl F4 {
         F4(_mm256_set_pd(a[3], a[2], a[1], a[0]))
     }
 
-    /// A constructor: four f32 lanes, widened (exactly).
+    /// A constructor: the four f32 lanes of `a[0]`, widened (exactly); `a[1]` is for the
+    /// eight-lane type ([`avx512::D8::lanes_f32`]).
     ///
     /// # Safety
     /// The CPU must have AVX2 (this makes the token that the other operations rely on).
     #[inline]
     #[target_feature(enable = "avx2")]
-    pub fn from_f32(a: glam::Vec4) -> F4 {
-        F4(_mm256_cvtps_pd(a.into()))
+    pub fn lanes_f32(a: &[glam::Vec4; 2]) -> F4 {
+        F4(_mm256_cvtps_pd(a[0].into()))
     }
 
     #[inline(always)]
@@ -136,16 +139,6 @@ impl F4 {
     pub fn is_nan(self) -> M4 {
         // SAFETY: `self` is an F4 or M4: the CPU has AVX2 (module text).
         unsafe { M4(_mm256_cmp_pd::<_CMP_UNORD_Q>(self.0, self.0)) }
-    }
-
-    /// `f` on the lanes rounded to f32 (as `as f32` rounds), widened back to f64.
-    #[inline(always)]
-    pub fn map_f32(self, f: impl Fn(glam::Vec4) -> glam::Vec4) -> F4 {
-        // SAFETY: `self` is an F4 or M4: the CPU has AVX2 (module text).
-        unsafe {
-            let x = glam::Vec4::from(_mm256_cvtpd_ps(self.0));
-            F4(_mm256_cvtps_pd(f(x).into()))
-        }
     }
 
     /// Neither NaN nor infinite.
