@@ -164,6 +164,7 @@ impl Accel {
                 let (s_lo, s_hi) = ([lo0, lo1], [hi0, hi1]);
                 q.hits4.extend((0..*count as u32).map(|beam| PacketCandidate { beam, lanes, s_lo, s_hi }))
             }
+            Accel::Bvh(bvh) if q.in_tile => bvh.scan(&q.tile, &rays[..n], &mut q.hits4),
             Accel::Bvh(bvh) => {
                 let id = q.next_id(bvh.beam_count());
                 let (stamp, slot, hits) = (&mut q.stamp, &mut q.slot, &mut q.hits4);
@@ -187,11 +188,7 @@ impl Accel {
                     };
                     let mut four = [group[0]; 4];
                     four[..group.len()].copy_from_slice(group);
-                    if q.in_tile {
-                        bvh.scan4(&q.tile, &four, group.len(), merge);
-                    } else {
-                        bvh.traverse4(&four, group.len(), merge);
-                    }
+                    bvh.traverse4(&four, group.len(), merge);
                 }
             }
         }

@@ -1,11 +1,12 @@
 //! Queries for many rays from one origin at once (a camera's): four rays walking the
 //! hierarchy together ([`Bvh::traverse4`]), the list of segment boxes that a whole tile of
-//! rays may meet ([`Bvh::frustum`]), and four rays against such a list ([`Bvh::scan4`]). Each
-//! ray gets exactly the hits that [`Bvh::traverse`] gives it.
+//! rays may meet ([`Bvh::frustum`]), and a packet of rays against such a list
+//! ([`Bvh::scan`]). Each ray gets exactly the hits that [`Bvh::traverse`] gives it.
 
 use super::{Aabb, Bvh, Node4, ray_range, shear_point};
+use crate::accel::{PACKET, PacketCandidate};
 use crate::beam::intersect::Ray;
-use glam::{Vec3A as Vec3, Vec4};
+use glam::{BVec4A, Vec3A as Vec3, Vec4};
 
 impl Bvh {
     /// [`Bvh::traverse`] for the first `n` (1 to 4) of four rays from one origin (a camera's)
@@ -46,8 +47,8 @@ impl Bvh {
 impl Bvh {
     /// The segment boxes (primitive indices) that some of `rays`, all from one origin, may
     /// pass through: a superset of every ray's hits (a tile of pixels shares one list, which
-    /// [`Bvh::scan4`] then tests ray by ray). False, with an empty list, if the rays do not
-    /// share an origin.
+    /// [`Bvh::scan`] then tests ray by ray), sorted by beam, so that a beam's segments are
+    /// next to each other. False, with an empty list, if the rays do not share an origin.
     pub fn frustum(&self, rays: &[Ray], out: &mut Vec<u32>) -> bool {
         out.clear();
         if rays.iter().any(|r| r.origin != rays[0].origin) {
@@ -63,23 +64,57 @@ impl Bvh {
                 out.extend((first..first + count).filter(|&k| cone.test_box(&self.prims[k].bounds)).map(|k| k as u32))
             },
         );
+        out.sort_unstable_by_key(|&k| self.prims[k as usize].beam);
         true
     }
 
-    /// [`Bvh::traverse4`] over a [`Bvh::frustum`] list made for rays that include these
-    /// instead of over the hierarchy: the same hits for each ray (the list holds all of
-    /// them), in list order.
+    /// The candidates of `rays` (up to [`PACKET`], from one origin, lanes in fours) over a
+    /// [`Bvh::frustum`] list made for rays that include these, into `out`: per beam that
+    /// some of them pass, the lanes and each lane's union of its segments' s-ranges (the
+    /// hits of [`Bvh::traverse`] for each ray: the list holds all of them). The list is sorted
+    /// by beam, so a beam's segments come one after another and merge into the last
+    /// candidate, with no lookup by beam.
     #[inline(always)]
-    pub fn scan4(&self, prims: &[u32], rays: &[Ray; 4], n: usize, mut hit: impl FnMut(u32, u32, f32, f32)) {
+    pub fn scan(&self, prims: &[u32], rays: &[Ray], out: &mut Vec<PacketCandidate>) {
+        let n = rays.len().min(PACKET);
         if n == 0 {
             return;
         }
-        let packet = Packet4::new(self, rays, n);
+        let four = |g: usize| {
+            let group = &rays[4 * g..n.min(4 * g + 4)];
+            let mut four = [group[0]; 4];
+            four[..group.len()].copy_from_slice(group);
+            Packet4::new(self, &four, group.len())
+        };
+        let (lo, hi) = (four(0), if n > 4 { Some(four(1)) } else { None });
+        let (inf, ninf) = (Vec4::INFINITY, Vec4::NEG_INFINITY);
+        let on = |bits: u32| BVec4A::new(bits & 1 != 0, bits & 2 != 0, bits & 4 != 0, bits & 8 != 0);
+        let mut last = u32::MAX;
         for &k in prims {
             let p = &self.prims[k as usize];
-            let rays_in = packet.test(&p.bounds);
-            if rays_in != 0 {
-                hit(rays_in, p.beam, p.s0, p.s1);
+            let masks = [lo.test(&p.bounds), hi.as_ref().map_or(0, |h| h.test(&p.bounds))];
+            if masks == [0, 0] {
+                continue;
+            }
+            let (s0, s1) = (Vec4::splat(p.s0), Vec4::splat(p.s1));
+            if p.beam != last {
+                last = p.beam;
+                let m = masks.map(on);
+                out.push(PacketCandidate {
+                    beam: p.beam,
+                    lanes: masks[0] | masks[1] << 4,
+                    s_lo: m.map(|m| Vec4::select(m, s0, inf)),
+                    s_hi: m.map(|m| Vec4::select(m, s1, ninf)),
+                });
+            } else if let Some(c) = out.last_mut() {
+                c.lanes |= masks[0] | masks[1] << 4;
+                for (g, &mask) in masks.iter().enumerate() {
+                    if mask != 0 {
+                        let m = on(mask);
+                        c.s_lo[g] = Vec4::select(m, c.s_lo[g].min(s0), c.s_lo[g]);
+                        c.s_hi[g] = Vec4::select(m, c.s_hi[g].max(s1), c.s_hi[g]);
+                    }
+                }
             }
         }
     }
