@@ -93,14 +93,14 @@ pub fn run_bench(args: BenchArgs) -> Result<()> {
             stride * stride
         );
         println!(
-            "model      triangles  beam build  BVH build  render (1920×1080)  rays/s      tests/ray  crossings/ray  scalar path"
+            "model      triangles  beam build  BVH build  render (1920×1080)  rays/s      tests/ray  crossings/ray  scalar path  lane use"
         );
         for model in ["physical", "thesis"] {
             let r = run(&production(model, w, h), args.threads)?;
             let full = r.render * (stride * stride) as f64;
             let per_ray = |x: u64| x as f64 / r.totals.rays.max(1) as f64;
             println!(
-                "{model:<10} {:>9}  {:>8.3} s  {:>7.3} s  {:>16.2} s  {:>10.0}  {:>9.1}  {:>13.1}  {:>10.1}%",
+                "{model:<10} {:>9}  {:>8.3} s  {:>7.3} s  {:>16.2} s  {:>10.0}  {:>9.1}  {:>13.1}  {:>10.1}%  {:>7.1}%",
                 r.triangles,
                 r.build.0,
                 r.build.1,
@@ -108,7 +108,8 @@ pub fn run_bench(args: BenchArgs) -> Result<()> {
                 r.totals.rays as f64 / r.render,
                 per_ray(r.totals.beam_tests),
                 per_ray(r.totals.crossings),
-                100.0 * r.totals.handed_over as f64 / r.totals.beam_tests.max(1) as f64
+                100.0 * r.totals.handed_over as f64 / r.totals.beam_tests.max(1) as f64,
+                100.0 * r.totals.beam_tests as f64 / r.totals.lane_slots.max(1) as f64
             );
         }
         if let Some(mb) = peak_memory_mb() {

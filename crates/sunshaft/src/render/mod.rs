@@ -52,8 +52,11 @@ pub struct RayTotals {
     pub rays: u64,
     pub beam_tests: u64,
     pub crossings: u64,
-    /// Beam tests that the four-ray kernel left to the scalar path.
+    /// Beam tests that the packet kernel left to the scalar path.
     pub handed_over: u64,
+    /// The packet kernel's lanes over all its calls (used or not: lane use is
+    /// `beam_tests / lane_slots` where every ray goes in packets).
+    pub lane_slots: u64,
 }
 
 impl RayTotals {
@@ -62,11 +65,18 @@ impl RayTotals {
         self.beam_tests += o.beam_tests;
         self.crossings += o.crossings;
         self.handed_over += o.handed_over;
+        self.lane_slots += o.lane_slots;
     }
 
     /// One ray's counts.
     fn ray(s: &RayStats) -> RayTotals {
-        RayTotals { rays: 1, beam_tests: s.beam_tests, crossings: s.crossings, handed_over: s.handed_over }
+        RayTotals {
+            rays: 1,
+            beam_tests: s.beam_tests,
+            crossings: s.crossings,
+            handed_over: s.handed_over,
+            lane_slots: s.lane_slots,
+        }
     }
 }
 
@@ -79,6 +89,8 @@ pub struct RayStats {
     pub crossings: u64,
     /// Beams that [`Tracer::trace_packet`]'s kernel left to the scalar path.
     pub handed_over: u64,
+    /// The kernel's lanes over its calls for the ray's packet (counted on its first ray).
+    pub lane_slots: u64,
 }
 
 impl Tracer {
@@ -204,6 +216,7 @@ impl Tracer {
         let mut stats = [RayStats::default(); PACKET];
         let start_inside = |b: usize| scene.camera_inside.as_ref().map(|v| v[b]);
         let cands = scene.accel.candidates_packet(rays, &mut self.query);
+        stats[0].lane_slots = (N * cands.len()) as u64;
         for (i, c) in cands.iter().enumerate() {
             // The beam data of the candidate four ahead, into the cache while this one runs
             // (the beams of a tile overflow L2).
