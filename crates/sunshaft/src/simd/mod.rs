@@ -201,6 +201,38 @@ impl F8 {
         F8(_mm256_set1_ps(x))
     }
 
+    /// A constructor.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2 (this makes the token that the other operations rely on).
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub fn from_array(a: [f32; 8]) -> F8 {
+        // SAFETY: `a` holds the eight f32 the unaligned load reads.
+        F8(unsafe { _mm256_loadu_ps(a.as_ptr()) })
+    }
+
+    /// The smaller lane of each pair; `o` where either is NaN (as SSE's and glam's `min`).
+    #[inline(always)]
+    pub fn min(self, o: F8) -> F8 {
+        // SAFETY: `self` is an F8: the CPU has AVX2 (module text).
+        unsafe { F8(_mm256_min_ps(self.0, o.0)) }
+    }
+
+    /// The larger lane of each pair; `o` where either is NaN (as SSE's and glam's `max`).
+    #[inline(always)]
+    pub fn max(self, o: F8) -> F8 {
+        // SAFETY: `self` is an F8: the CPU has AVX2 (module text).
+        unsafe { F8(_mm256_max_ps(self.0, o.0)) }
+    }
+
+    /// Bit i set where lane i of `self` ≤ lane i of `o` (false with a NaN).
+    #[inline(always)]
+    pub fn le_bits(self, o: F8) -> u32 {
+        // SAFETY: `self` is an F8: the CPU has AVX2 (module text).
+        unsafe { _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(self.0, o.0)) as u32 }
+    }
+
     /// `lo` in lanes 0–3 and `hi` in lanes 4–7, each rounded to f32 (as `as f32` rounds).
     #[inline(always)]
     pub fn from_halves(lo: F4, hi: F4) -> F8 {

@@ -68,17 +68,22 @@ impl Bvh {
         true
     }
 
-    /// The candidates of `rays` (up to [`PACKET`], from one origin, lanes in fours) over a
-    /// [`Bvh::frustum`] list made for rays that include these, into `out`: per beam that
-    /// some of them pass, the lanes and each lane's union of its segments' s-ranges (the
-    /// hits of [`Bvh::traverse`] for each ray: the list holds all of them). The list is sorted
-    /// by beam, so a beam's segments come one after another and merge into the last
-    /// candidate, with no lookup by beam.
+    /// The candidates of `rays` (up to [`PACKET`], from one origin) over a [`Bvh::frustum`]
+    /// list made for rays that include these, into `out`: per beam that some of them pass,
+    /// the lanes and each lane's union of its segments' s-ranges (the hits of
+    /// [`Bvh::traverse`] for each ray: the list holds all of them). The list is sorted by
+    /// beam, so a beam's segments come one after another and merge into the last candidate,
+    /// with no lookup by beam. With AVX2, all the rays are tested against a box at once.
     #[inline(always)]
     pub fn scan(&self, prims: &[u32], rays: &[Ray], out: &mut Vec<PacketCandidate>) {
         let n = rays.len().min(PACKET);
         if n == 0 {
             return;
+        }
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: AVX2 was just detected.
+            return unsafe { self.scan8(prims, &rays[..n], out) };
         }
         let four = |g: usize| {
             let group = &rays[4 * g..n.min(4 * g + 4)];
@@ -87,27 +92,67 @@ impl Bvh {
             Packet4::new(self, &four, group.len())
         };
         let (lo, hi) = (four(0), if n > 4 { Some(four(1)) } else { None });
+        self.scan_with(prims, out, |b| lo.test(b) | hi.as_ref().map_or(0, |h| h.test(b)) << 4);
+    }
+
+    /// [`Bvh::scan`] with AVX2: the box test for eight rays in one register per quantity
+    /// (the same f32 operations, lane = ray, as [`Packet4::test`]).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn scan8(&self, prims: &[u32], rays: &[Ray], out: &mut Vec<PacketCandidate>) {
+        use crate::simd::F8;
+        let n = rays.len();
+        let o = shear_point(rays[0].origin, self.shear).as_vec3a();
+        let mut q = [[0.0f32; 8]; 5];
+        for k in 0..8 {
+            let r = &rays[k.min(n - 1)];
+            let inv = Vec3::ONE / shear_point(r.dir, self.shear).as_vec3a();
+            let t = ray_range(r);
+            for (q, x) in q.iter_mut().zip([inv.x, inv.y, inv.z, t.0, t.1]) {
+                q[k] = x;
+            }
+        }
+        let [ix, iy, iz, t0, t1] = q.map(|x| F8::from_array(x));
+        let (ox, oy, oz) = (F8::splat(o.x), F8::splat(o.y), F8::splat(o.z));
+        let active = (1u32 << n) - 1;
+        self.scan_with(prims, out, |b| {
+            let axis = |lo: f32, hi: f32, o: F8, i: F8| {
+                let (a, c) = ((F8::splat(lo) - o) * i, (F8::splat(hi) - o) * i);
+                (a.min(c).max(t0), a.max(c).min(t1))
+            };
+            let (nx, fx) = axis(b.lo.x, b.hi.x, ox, ix);
+            let (ny, fy) = axis(b.lo.y, b.hi.y, oy, iy);
+            let (nz, fz) = axis(b.lo.z, b.hi.z, oz, iz);
+            nx.max(ny).max(nz).le_bits(fx.min(fy).min(fz)) & active
+        });
+    }
+
+    /// The loop of [`Bvh::scan`] with the box test `test` (the lanes, bits 0–7, whose ray
+    /// passes through the box).
+    #[inline(always)]
+    fn scan_with(&self, prims: &[u32], out: &mut Vec<PacketCandidate>, test: impl Fn(&Aabb) -> u32) {
         let (inf, ninf) = (Vec4::INFINITY, Vec4::NEG_INFINITY);
         let on = |bits: u32| BVec4A::new(bits & 1 != 0, bits & 2 != 0, bits & 4 != 0, bits & 8 != 0);
         let mut last = u32::MAX;
         for &k in prims {
             let p = &self.prims[k as usize];
-            let masks = [lo.test(&p.bounds), hi.as_ref().map_or(0, |h| h.test(&p.bounds))];
-            if masks == [0, 0] {
+            let lanes = test(&p.bounds);
+            if lanes == 0 {
                 continue;
             }
+            let masks = [lanes & 15, lanes >> 4];
             let (s0, s1) = (Vec4::splat(p.s0), Vec4::splat(p.s1));
             if p.beam != last {
                 last = p.beam;
                 let m = masks.map(on);
                 out.push(PacketCandidate {
                     beam: p.beam,
-                    lanes: masks[0] | masks[1] << 4,
+                    lanes,
                     s_lo: m.map(|m| Vec4::select(m, s0, inf)),
                     s_hi: m.map(|m| Vec4::select(m, s1, ninf)),
                 });
             } else if let Some(c) = out.last_mut() {
-                c.lanes |= masks[0] | masks[1] << 4;
+                c.lanes |= lanes;
                 for (g, &mask) in masks.iter().enumerate() {
                     if mask != 0 {
                         let m = on(mask);
