@@ -152,8 +152,7 @@ impl Bvh {
                 })
             })
             .collect();
-        // build_rec returns the nodes with the root first.
-        let nodes = if prims.is_empty() { Vec::new() } else { collapse(&build_rec(&mut prims, 0)) };
+        let nodes = if prims.is_empty() { Vec::new() } else { collapse(&build(&mut prims)) };
         Bvh { nodes, prims, beams: beams.len(), shear }
     }
 
@@ -328,37 +327,45 @@ fn slab(b: &Aabb, o: Vec3, inv: Vec3, t0: f32, t1: f32) -> bool {
     near.max_element() <= far.min_element()
 }
 
-/// Builds the subtree over `prims` (reordered in place); `offset` is the index of
-/// `prims[0]` in the whole primitive array. Returns the subtree's nodes, root first, with
-/// child indices relative to the returned vector's start.
-fn build_rec(prims: &mut [Prim], offset: usize) -> Vec<Node> {
-    let bounds = prims.iter().fold(Aabb::EMPTY, |a, p| a.union(p.bounds));
-    if prims.len() <= LEAF_SIZE {
-        return vec![Node { bounds, first: offset as u32, count: prims.len() as u32 }];
+/// The binary hierarchy over `prims` (reordered into leaf order), root first: recursive
+/// median splits on the longest axis of the centroids. The splits move 16-byte items
+/// (centroid and index) rather than the primitives, which are put in order once at the end.
+fn build(prims: &mut Vec<Prim>) -> Vec<Node> {
+    let mut items: Vec<Item> = prims
+        .par_iter()
+        .enumerate()
+        .map(|(i, p)| Item { c: p.bounds.centroid().to_array(), index: i as u32 })
+        .collect();
+    let nodes = build_rec(&mut items, prims, 0);
+    *prims = items.par_iter().map(|it| prims[it.index as usize]).collect();
+    nodes
+}
+
+/// A primitive's centroid and index, for the splits of [`build`].
+#[derive(Clone, Copy)]
+struct Item {
+    c: [f32; 3],
+    index: u32,
+}
+
+/// Subtrees with more primitives than this are built in parallel (rayon::join), each into
+/// its own vector; smaller ones go straight into their parent's.
+const PARALLEL_PRIMS: usize = 1 << 15;
+
+/// The subtree over `items` (reordered in place; `items[0]` is at `offset` in leaf
+/// order): its nodes, root first, with child indices relative to the returned vector.
+fn build_rec(items: &mut [Item], prims: &[Prim], offset: usize) -> Vec<Node> {
+    if items.len() <= PARALLEL_PRIMS {
+        let mut nodes = vec![Node { bounds: Aabb::EMPTY, first: 0, count: 0 }];
+        build_into(items, prims, offset, &mut nodes, 0);
+        return nodes;
     }
-    let cb = prims.iter().fold(Aabb::EMPTY, |a, p| {
-        let c = p.bounds.centroid();
-        Aabb { lo: a.lo.min(c), hi: a.hi.max(c) }
-    });
-    let ext = cb.hi - cb.lo;
-    let axis = if ext.x >= ext.y && ext.x >= ext.z {
-        0
-    } else if ext.y >= ext.z {
-        1
-    } else {
-        2
-    };
-    let mid = prims.len() / 2;
-    prims.select_nth_unstable_by(mid, |a, b| a.bounds.centroid()[axis].total_cmp(&b.bounds.centroid()[axis]));
-    let (left, right) = prims.split_at_mut(mid);
-    let (l, r) = if left.len() > 4096 {
-        rayon::join(|| build_rec(left, offset), || build_rec(right, offset + mid))
-    } else {
-        (build_rec(left, offset), build_rec(right, offset + mid))
-    };
+    let mid = split(items);
+    let (left, right) = items.split_at_mut(mid);
+    let (l, r) = rayon::join(|| build_rec(left, prims, offset), || build_rec(right, prims, offset + mid));
     // Layout: [root, left root, right root, rest of left, rest of right].
     let mut nodes = Vec::with_capacity(1 + l.len() + r.len());
-    nodes.push(Node { bounds, first: 1, count: 0 });
+    nodes.push(Node { bounds: l[0].bounds.union(r[0].bounds), first: 1, count: 0 });
     let l_base = 3; // left subtree's nodes after its root start here
     let r_base = 3 + l.len() - 1;
     let fix = |n: &Node, base: usize| {
@@ -369,6 +376,45 @@ fn build_rec(prims: &mut [Prim], offset: usize) -> Vec<Node> {
     nodes.extend(l[1..].iter().map(|n| fix(n, l_base)));
     nodes.extend(r[1..].iter().map(|n| fix(n, r_base)));
     nodes
+}
+
+/// The subtree over `items` into `nodes`, its root at `nodes[at]` (already there), its
+/// other nodes appended (both children of a node next to each other).
+fn build_into(items: &mut [Item], prims: &[Prim], offset: usize, nodes: &mut Vec<Node>, at: usize) {
+    if items.len() <= LEAF_SIZE {
+        let bounds = items.iter().fold(Aabb::EMPTY, |a, it| a.union(prims[it.index as usize].bounds));
+        nodes[at] = Node { bounds, first: offset as u32, count: items.len() as u32 };
+        return;
+    }
+    let mid = split(items);
+    let (left, right) = items.split_at_mut(mid);
+    let children = nodes.len();
+    nodes.extend([Node { bounds: Aabb::EMPTY, first: 0, count: 0 }; 2]);
+    build_into(left, prims, offset, nodes, children);
+    build_into(right, prims, offset + mid, nodes, children + 1);
+    let bounds = nodes[children].bounds.union(nodes[children + 1].bounds);
+    nodes[at] = Node { bounds, first: children as u32, count: 0 };
+}
+
+/// Splits `items` at their median on the longest axis of their centroids (reordering
+/// them), and returns the size of the first half.
+fn split(items: &mut [Item]) -> usize {
+    let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+    for it in items.iter() {
+        let c = Vec3::from_array(it.c);
+        (lo, hi) = (lo.min(c), hi.max(c));
+    }
+    let ext = hi - lo;
+    let axis = if ext.x >= ext.y && ext.x >= ext.z {
+        0
+    } else if ext.y >= ext.z {
+        1
+    } else {
+        2
+    };
+    let mid = items.len() / 2;
+    items.select_nth_unstable_by(mid, |a, b| a.c[axis].total_cmp(&b.c[axis]));
+    mid
 }
 
 #[cfg(test)]
