@@ -176,11 +176,13 @@ fn three_passes_equal_one_beam_at_a_time() {
 
 /// The renderer traces camera rays four at a time (2×2 pixels, AVX2) or eight (two such
 /// blocks, AVX-512) in SIMD lanes, handing the uncommon cases to the scalar path: each ray
-/// must get the same stretches with the same values (bit for bit) as when it is traced
-/// alone, in both models, at each width this CPU has, for full and partial packets; and the
-/// kernel must settle most of them itself.
+/// must get the same stretches as when it is traced alone, in both models, at each width
+/// this CPU has, for full and partial packets, with the same ends to 1e-9 and the same values
+/// to 5e-5 (the kernel fuses multiply-adds, and the integrand's weight is in f32 on both
+/// paths, whose rounding `integrate::sweep::weight_f32` bounds by 8(1+g)²/(1−g)² ulps,
+/// 4·10⁻⁵ at g = 0.8); and the kernel must settle most of them itself.
 #[test]
-fn packets_equal_one_ray_at_a_time() {
+fn packets_agree_with_one_ray_at_a_time() {
     use sunshaft::integrate::Contribution;
     for model in ["physical", "thesis"] {
         let m = format!("water.model={model}");
@@ -192,7 +194,7 @@ fn packets_equal_one_ray_at_a_time() {
         }
         for width in [4, 8].into_iter().filter(|&w| w <= most) {
             let mut tracer = sunshaft::render::Tracer::default();
-            let (mut tests, mut handed, mut crossings) = (0, 0, 0);
+            let (mut tests, mut handed, mut crossings, mut worst) = (0, 0, 0, 0f64);
             let block = [(0, 0), (1, 0), (0, 1), (1, 1), (2, 0), (3, 0), (2, 1), (3, 1)];
             for j in (0..14).step_by(2) {
                 for i in (0..24).step_by(width / 2) {
@@ -213,7 +215,22 @@ fn packets_equal_one_ray_at_a_time() {
                         };
                         key(&mut lanes[lane]);
                         key(&mut alone);
-                        assert_eq!(lanes[lane], alone, "{model}, {width} lanes: pixel {:?} (packet of {n})", at[lane]);
+                        let here = format!("{model}, {width} lanes: pixel {:?} (packet of {n})", at[lane]);
+                        assert_eq!(lanes[lane].len(), alone.len(), "{here}");
+                        for ((b, p), (b1, q)) in lanes[lane].iter().zip(&alone) {
+                            let (sp, sq) = (&p.span, &q.span);
+                            let close = |x: f64, y: f64, tol: f64| (x - y).abs() <= tol * x.abs().max(y.abs()) + 1e-300;
+                            assert!(
+                                b == b1 && (sp.fold_a, sp.fold_b, sp.count) == (sq.fold_a, sq.fold_b, sq.count),
+                                "{here}"
+                            );
+                            assert!(close(sp.a, sq.a, 1e-9) && close(sp.b, sq.b, 1e-9), "{here}: {sp:?} vs {sq:?}");
+                            let v = (0..3).all(|c| close(p.value[c], q.value[c], 5e-5));
+                            worst = (0..3)
+                                .map(|c| (p.value[c] - q.value[c]).abs() / q.value[c].abs())
+                                .fold(worst, f64::max);
+                            assert!(v, "{here}: beam {b}: {} vs {}", p.value, q.value);
+                        }
                         crossings += alone.len();
                         tests += stats[lane].beam_tests;
                         handed += stats[lane].handed_over;
@@ -222,7 +239,10 @@ fn packets_equal_one_ray_at_a_time() {
             }
             assert!(crossings > 1000, "{model}, {width} lanes: only {crossings} crossings");
             assert!(handed * 5 < tests, "{model}, {width} lanes: {handed} of {tests} beam tests handed over");
-            eprintln!("{model}, {width} lanes: {crossings} crossings, {handed} of {tests} beam tests handed over");
+            eprintln!(
+                "{model}, {width} lanes: {crossings} crossings, {handed} of {tests} beam tests handed over, \
+                 values within {worst:.1e}"
+            );
         }
     }
 }

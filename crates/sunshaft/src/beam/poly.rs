@@ -190,7 +190,7 @@ pub fn turning_quartic(h: &[f64; 4], g: &[f64; 3]) -> [f64; 5] {
 /// |d0| > Σ_{j≥1} |d_j| w^j; a margin of 10⁻¹³ of the terms' size keeps rounding (here and
 /// in the quartic the root finder is given) from mattering. Most beams' fold bands are far
 /// wider than where a ray's chord actually turns (≈ 2% of the chords that meet a band turn),
-/// so this settles most of them; the four-ray kernel repeats it operation by operation.
+/// so this settles most of them; the packet kernel (`render::packet`) repeats it, lane = ray.
 #[inline]
 pub fn surely_monotone(h: &[f64; 4], g: &[f64; 3], lo: f64, hi: f64) -> bool {
     let t = [

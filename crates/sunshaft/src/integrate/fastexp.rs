@@ -27,8 +27,9 @@ pub(crate) const LN2_LO: f32 = 1.428_606_8e-6;
 /// The Taylor coefficients of e^r, highest order first (Horner's order).
 pub(crate) const TAYLOR: [f32; 8] = [1.0 / 5040.0, 1.0 / 720.0, 1.0 / 120.0, 1.0 / 24.0, 1.0 / 6.0, 0.5, 1.0, 1.0];
 
-/// e^x in each of four f32 lanes, as [`exp_rgb`] (the same error bound). The four-ray
-/// kernel has the same steps in eight lanes (`simd::F8::exp`).
+/// e^x in each of four f32 lanes, as [`exp_rgb`] (the same error bound). The packet
+/// kernels have the same steps in eight and sixteen lanes (`simd::F8::exp`,
+/// `simd::avx512::S16::exp`), the polynomial's multiply-adds fused (within 2 ulps of this).
 #[inline(always)]
 pub fn exp_lanes(x: glam::Vec4) -> glam::Vec4 {
     use glam::Vec4;

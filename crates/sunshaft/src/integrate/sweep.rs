@@ -49,8 +49,8 @@ impl PhaseConsts {
 /// (= |d|(1 + g² − 2g cos) > 0) and q = |d|/D it is (1 − g²)/(2π)·|1/G|·|d|·q·√q: one
 /// division and two square roots. f32 is ample here: the cancellation in D (forward
 /// scattering, D → (1−g)²|d|) costs a few times (1+g)²/(1−g)² ulps, 5·10⁻⁶ relative at
-/// g = 0.8 and 4·10⁻⁵ at g = 0.924, against the integral's 10⁻³. The four-ray kernel does
-/// the same operations in eight lanes.
+/// g = 0.8 and 4·10⁻⁵ at g = 0.924, against the integral's 10⁻³. The packet kernel
+/// (`render::packet`) does the same operations (its multiply-adds fused) in f32 lanes.
 #[inline(always)]
 pub fn weight_f32(d: [f32; 3], w: [f32; 3], inv_abs: f32, c: &PhaseConsts) -> (f32, f32) {
     let dl = ((d[0] * d[0] + d[1] * d[1]) + d[2] * d[2]).sqrt();
@@ -89,7 +89,7 @@ fn integrand_at_nodes(beam: &Beam, ray: &Ray, medium: &Medium, sw: &Sweep, nodes
 
 /// At each depth s of `s`: the integrand's factor 2|d|/|G| · p(cos) (its `weight`, by
 /// [`weight_f32`]) and the light's path r + s|d| (the attenuation's argument over σt).
-/// The four-ray kernel (`render::packet`) repeats these operations, lane = ray.
+/// The packet kernel (`render::packet`) repeats these operations, lane = ray.
 #[inline(always)]
 fn weight_and_path(beam: &Beam, ray: &Ray, medium: &Medium, sw: &Sweep, s: [f64; 4]) -> ([f64; 4], [f64; 4]) {
     let quad = |c: &[f64; 3], x: f64| (c[2] * x + c[1]) * x + c[0];

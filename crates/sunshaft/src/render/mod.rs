@@ -7,7 +7,7 @@
 //! union of its rays' candidate beams in that list, and the kernel ([`packet::x4::beam`],
 //! [`packet::x8::beam`]) settles each beam for all its rays in SIMD lanes, leaving the rare
 //! hard cases (chords that turn back at a fold, clipping at the ray's ends, near-degenerate
-//! sweeps) to the scalar path, with the same bits either way. Otherwise a camera ray goes
+//! sweeps) to the scalar path, which agrees with it to rounding. Otherwise a camera ray goes
 //! through three passes over its candidates ([`Tracer::trace`]: edge roots, pieces,
 //! integrals). The whole ray path is compiled for the baseline x86-64 and for AVX2, chosen
 //! at run time (`render_tile`, [`packet_width`], [`simd_path`]).
@@ -166,8 +166,9 @@ impl Tracer {
     /// of their candidate beams ([`crate::accel::Accel::candidates_packet`]: each four of
     /// them should be a 2×2 block of pixels), each against all the rays in the SIMD kernel
     /// ([`packet::x4::beam`], [`packet::x8::beam`]); the lanes it leaves to the scalar path
-    /// go through [`trace_beam`]. Stretches and values are those of [`Tracer::trace`] (the
-    /// same bits), in another order. Ray by ray where no kernel applies.
+    /// go through [`trace_beam`]. Stretches and values are those of [`Tracer::trace`] (to
+    /// rounding: the kernel fuses multiply-adds), in another order. Ray by ray where no
+    /// kernel applies.
     #[inline(always)]
     pub fn trace_packet(
         &mut self,
@@ -340,8 +341,9 @@ pub fn render_with_totals(
 /// baseline x86-64 (SSE2, 2-wide f64) and for AVX2 (4-wide f64 lanes, three-operand
 /// forms), chosen at run time by the CPU's features (the `multiversion` crate does the
 /// detection and the dispatch), so one binary runs everywhere and uses the wide lanes where
-/// they exist. Rust never fuses a·b + c on its own, so the images are the same bits on both
-/// paths; an AVX-512 clone measured no faster (±1%).
+/// they exist. Rust never fuses a·b + c on its own, so the scalar path gives the same bits
+/// in both; an AVX-512 clone measured no faster (±1%). The packet kernels are compiled for
+/// their own features (AVX2 and FMA, AVX-512F and FMA) and fuse multiply-adds.
 #[multiversion::multiversion(targets("x86_64+avx2"))]
 fn render_tile(
     tracer: &mut Tracer,
@@ -447,10 +449,11 @@ fn cpu_packet_width() -> usize {
         };
         #[cfg(target_arch = "x86_64")]
         {
-            if std::is_x86_feature_detected!("avx512f") {
+            let fma = std::is_x86_feature_detected!("fma");
+            if fma && std::is_x86_feature_detected!("avx512f") {
                 return cap.min(8);
             }
-            if std::is_x86_feature_detected!("avx2") {
+            if fma && std::is_x86_feature_detected!("avx2") {
                 return cap.min(4);
             }
         }

@@ -19,8 +19,11 @@
 //! the gaps cut out), and the chord is one piece. A lane where any of this fails is marked
 //! `slow` (≈ 1% of beam tests on the production frame), and the caller traces that ray and
 //! beam with the scalar path, which gives the answer the renderer always gave. Every fast
-//! lane repeats the scalar path's floating-point operations in its order, so it gives the
-//! same bits (test `packets_equal_one_ray_at_a_time` in tests/methods.rs).
+//! lane repeats the scalar path's floating-point operations in its order, except that it
+//! fuses each multiply-add (FMA: one rounding instead of two, and a tenth of the render
+//! time, the kernel being bound by its floating-point instructions), so it agrees with
+//! the scalar path to rounding (test `packets_agree_with_one_ray_at_a_time` in
+//! tests/methods.rs).
 
 #![cfg(target_arch = "x86_64")]
 
@@ -99,7 +102,7 @@ macro_rules! kernel {
         #[inline]
         #[target_feature(enable = $feature)]
         fn quad(c: &[F; 3], x: F) -> F {
-            (c[2] * x + c[1]) * x + c[0]
+            c[2].fma(x, c[1]).fma(x, c[0])
         }
 
         /// `beam` against the `N` `rays`, lane i in s ∈ `[s_lo[i], s_hi[i]]` (lanes 0–3 in the
@@ -124,7 +127,7 @@ macro_rules! kernel {
             // Sweep::from_view: u_k and G.
             let [wx, wy, wz] = rays.w;
             let (mx, my, mz) = view.components();
-            let f = |i: usize| (wx * v(mx[i]) + wy * v(my[i])) + wz * v(mz[i]);
+            let f = |i: usize| wz.fma(v(mz[i]), wy.fma(v(my[i]), wx * v(mx[i])));
             let u = [[f(0), f(1), f(2)], [f(3), f(4), f(5)], [f(6), f(7), f(8)]];
             let g = [(u[0][0] + u[1][0]) + u[2][0], (u[0][1] + u[1][1]) + u[2][1], (u[0][2] + u[1][2]) + u[2][2]];
             let h = view.h();
@@ -139,12 +142,12 @@ macro_rules! kernel {
             let (mut ra, mut rb) = ([nan; 3], [nan; 3]);
             for k in 0..3 {
                 let [a, b, c] = u[k];
-                let (f_lo, f_hi) = (a + s_lo * (b + s_lo * c), a + s_hi * (b + s_hi * c));
+                let (f_lo, f_hi) = (s_lo.fma(s_lo.fma(c, b), a), s_hi.fma(s_hi.fma(c, b), a));
                 let c2 = v(2.0) * c;
-                let (d_lo, d_hi) = (b + c2 * s_lo, b + c2 * s_hi);
+                let (d_lo, d_hi) = (c2.fma(s_lo, b), c2.fma(s_hi, b));
                 let extremum_inside = d_lo.lt(zero) & d_hi.gt(zero) | d_lo.gt(zero) & d_hi.lt(zero);
                 let may_vanish = !(f_lo.gt(zero) & f_hi.gt(zero) | f_lo.lt(zero) & f_hi.lt(zero)) | extremum_inside;
-                let disc = b * b - v(4.0) * c * a;
+                let disc = (v(-4.0) * c).fma(a, b * b);
                 let q = v(-0.5) * (b + disc.max(zero).sqrt().copysign(b));
                 let inv_qc = v(1.0) / (q * c);
                 let (x0, x1) = (q * q * inv_qc, a * c * inv_qc);
@@ -172,7 +175,7 @@ macro_rules! kernel {
             let c = |i: usize, m: usize| v(beam.c[m][i]);
             // Conditioning::ill.
             let ill = |s: F, gs: F| {
-                let bound = (v(n2) * s + v(n1)) * s + v(n0);
+                let bound = v(n2).fma(s, v(n1)).fma(s, v(n0));
                 let g2 = gs * gs;
                 let maybe = g2.lt(rays.scale * bound * bound);
                 if maybe.bits() == 0 {
@@ -180,11 +183,11 @@ macro_rules! kernel {
                     return maybe;
                 }
                 let (x, y, z) = (
-                    c(0, 0) + s * (c(0, 1) + s * c(0, 2)),
-                    c(1, 0) + s * (c(1, 1) + s * c(1, 2)),
-                    c(2, 0) + s * (c(2, 1) + s * c(2, 2)),
+                    c(0, 2).fma(s, c(0, 1)).fma(s, c(0, 0)),
+                    c(1, 2).fma(s, c(1, 1)).fma(s, c(1, 0)),
+                    c(2, 2).fma(s, c(2, 1)).fma(s, c(2, 0)),
                 );
-                maybe & g2.lt(rays.scale * ((x * x + y * y) + z * z))
+                maybe & g2.lt(rays.scale * z.fma(z, y.fma(y, x * x)))
             };
             slow = slow | (s_hi - s_lo).le(eps);
             let roots = [ra[0], ra[1], ra[2], rb[0], rb[1], rb[2]];
@@ -261,7 +264,7 @@ macro_rules! kernel {
             let inv = gn.map(|g| v(1.0) / g);
             let r = [0, 1, 2].map(|i| {
                 let x = nodes[i];
-                -(((v(h[3]) * x + v(h[2])) * x + v(h[1])) * x + v(h[0])) * inv[i]
+                -(v(h[3]).fma(x, v(h[2])).fma(x, v(h[1])).fma(x, v(h[0]))) * inv[i]
             });
             let (r0, r1) = (r[0], r[2]);
             slow = slow | inside & !(r0.is_finite() & r1.is_finite());
@@ -282,10 +285,10 @@ macro_rules! kernel {
                 let weight_at = |i: usize, j: usize| {
                     let lk = |k: usize| pair(i, j, &|n| l[n][k]);
                     let (l0, l1, l2) = (lk(0), lk(1), lk(2));
-                    let d = [0, 1, 2].map(|c| (l0 * tf[0][c] + l1 * tf[1][c]) + l2 * tf[2][c]);
+                    let d = [0, 1, 2].map(|c| l2.fma(tf[2][c], l1.fma(tf[1][c], l0 * tf[0][c])));
                     let w = &rays.w8;
-                    let dl = ((d[0] * d[0] + d[1] * d[1]) + d[2] * d[2]).sqrt();
-                    let dw = (d[0] * w[0] + d[1] * w[1]) + d[2] * w[2];
+                    let dl = d[2].fma(d[2], d[1].fma(d[1], d[0] * d[0])).sqrt();
+                    let dw = d[2].fma(w[2], d[1].fma(w[1], d[0] * w[0]));
                     let q = dl / (k[0] * dl + k[1] * dw);
                     let inv_abs = pair(i, j, &|n| inv[n].abs());
                     (((((k[2] * inv_abs) * dl) * q) * q.sqrt()).halves(), dl.halves())
@@ -293,7 +296,7 @@ macro_rules! kernel {
                 let ((wa, wm), (dla, dlm)) = weight_at(0, 1);
                 let ((wb, _), (dlb, _)) = weight_at(2, 2);
                 let weight = [wa, wm, wb];
-                let path = [r[0] + sa * dla, r[1] + mid * dlm, r[2] + sb * dlb];
+                let path = [sa.fma(dla, r[0]), mid.fma(dlm, r[1]), sb.fma(dlb, r[2])];
                 let (amplitude, sigma) = (medium.sigma_s * beam.flux, medium.sigma_t);
                 let (amp, sig) = ([amplitude.x, amplitude.y, amplitude.z], [sigma.x, sigma.y, sigma.z]);
                 // The attenuations (integrand_at_nodes: the exponent in f64, then f32 lanes): nodes
@@ -310,7 +313,7 @@ macro_rules! kernel {
                 for c in 0..3 {
                     let f = |i: usize, e: F| (v(amp[c]) * weight[i]) * e;
                     let (fa, fm, fb) = (f(0, att[c].0), f(1, att[c].1), f(2, att_b[c]));
-                    let simpson = ((fa + v(4.0) * fm) + fb) * (len / v(6.0));
+                    let simpson = (v(4.0).fma(fm, fa) + fb) * (len / v(6.0));
                     let trapezoid = (fa + fb) * (v(0.5) * len);
                     accept = accept
                         & (simpson - trapezoid).abs().le(v(SIMPSON_ACCEPT) * simpson.abs())
@@ -355,9 +358,9 @@ macro_rules! kernel {
                 (forward.select(r0, r1), forward.select(s0, s1), forward.select(r1, r0), forward.select(s1, s0));
             // |A_s| / |A_c(s)| = area / (0.5 |e1 × e2(s)|).
             let ratio = |s: F| {
-                let c = |i: usize| v(beam.c[0][i]) + s * (v(beam.c[1][i]) + s * v(beam.c[2][i]));
+                let c = |i: usize| v(beam.c[2][i]).fma(s, v(beam.c[1][i])).fma(s, v(beam.c[0][i]));
                 let (x, y, z) = (c(0), c(1), c(2));
-                v(beam.area) / (v(0.5) * ((x * x + y * y) + z * z).sqrt())
+                v(beam.area) / (v(0.5) * z.fma(z, y.fma(y, x * x)).sqrt())
             };
             let (qa, qb) = (ratio(sa), ratio(sb));
             let m = ((rb - ra) + sb) - sa;
@@ -365,7 +368,7 @@ macro_rules! kernel {
             let (e, b) = ([e.x, e.y, e.z], [b.x, b.y, b.z]);
             let k = b.map(|b| v(b) * m);
             let small = k[0].abs().lt(v(0.5)) & k[1].abs().lt(v(0.5)) & k[2].abs().lt(v(0.5));
-            let series = |k: F, c: &[f64; 16]| c.iter().rev().fold(v(0.0), |acc, &cn| acc * -k + v(cn));
+            let series = |k: F, c: &[f64; 16]| c.iter().rev().fold(v(0.0), |acc, &cn| acc.fma(-k, v(cn)));
             // The attenuation to the entry, e^{−b(r1+s1)}, in f32 lanes (exp_rgb).
             let arg = |c: usize| -v(b[c]) * (ra + sa);
             let (a01, a22) =
@@ -375,7 +378,7 @@ macro_rules! kernel {
             for c in 0..3 {
                 let (l1, l2) = (v(e[c]) * qa, v(e[c]) * qb);
                 let (g1, g2) = (series(k[c], &SERIES_G1), series(k[c], &SERIES_G2));
-                out[c] = ((((rb - ra) * v(b[c])) * att[c]) * (l1 * g1 + (l2 - l1) * g2)).to_array();
+                out[c] = ((((rb - ra) * v(b[c])) * att[c]) * (l2 - l1).fma(g2, l1 * g1)).to_array();
             }
             (out, small)
         }
@@ -396,12 +399,12 @@ macro_rules! kernel {
             let mut d = t;
             for i in 0..4 {
                 for j in (i..4).rev() {
-                    d[j] = d[j] + m * d[j + 1];
+                    d[j] = m.fma(d[j + 1], d[j]);
                 }
             }
             let x = lo.abs().max(hi.abs());
-            let size = (((t[4].abs() * x + t[3].abs()) * x + t[2].abs()) * x + t[1].abs()) * x + t[0].abs();
-            let bound = (((d[4].abs() * w + d[3].abs()) * w + d[2].abs()) * w + d[1].abs()) * w;
+            let size = t[4].abs().fma(x, t[3].abs()).fma(x, t[2].abs()).fma(x, t[1].abs()).fma(x, t[0].abs());
+            let bound = d[4].abs().fma(w, d[3].abs()).fma(w, d[2].abs()).fma(w, d[1].abs()) * w;
             d[0].abs().gt(bound + v(1e-13) * size)
         }
     };
@@ -410,11 +413,11 @@ macro_rules! kernel {
 /// Four rays at once, in AVX2 registers.
 pub mod x4 {
     use crate::simd::{F4, F8, M4};
-    kernel!("avx2", 4, F4, M4, F8);
+    kernel!("avx2,fma", 4, F4, M4, F8);
 }
 
 /// Eight rays at once, in AVX-512 registers.
 pub mod x8 {
     use crate::simd::avx512::{D8, K8, S16};
-    kernel!("avx512f", 8, D8, K8, S16);
+    kernel!("avx512f,fma", 8, D8, K8, S16);
 }

@@ -3,14 +3,14 @@
 //! the same operations under the same names (the kernel is one text for both widths).
 //!
 //! Soundness: a [`D8`] or [`S16`] can only be made by functions compiled with the AVX-512F
-//! target feature, which safe code can only call from code compiled with it, and other code
-//! only through `unsafe` after checking that the CPU has it. So where one exists, the CPU
-//! has AVX-512F, and the operators below may use its instructions (their `unsafe` blocks rely
+//! and FMA target features, which safe code can only call from code compiled with it, and other code
+//! only through `unsafe` after checking that the CPU has them. So where one exists, the CPU
+//! has AVX-512F and FMA, and the operators below may use its instructions (their `unsafe` blocks rely
 //! on exactly this). A [`K8`] is a plain bit mask (AVX-512 compares give one), so its own
 //! operations are integer operations; those that touch lanes take a `D8` as the token.
 //!
-//! As in the parent module, every operation is one IEEE instruction and nothing is fused:
-//! the lanes give the bits of the scalar code's operations.
+//! As in the parent module, every operation is one IEEE instruction (`fma` the fused
+//! multiply-add, one rounding).
 
 use std::arch::x86_64::*;
 use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
@@ -31,9 +31,9 @@ impl D8 {
     /// A constructor.
     ///
     /// # Safety
-    /// The CPU must have AVX-512F (this makes the token that the other operations rely on).
+    /// The CPU must have AVX-512F and FMA (this makes the token that the other operations rely on).
     #[inline]
-    #[target_feature(enable = "avx512f")]
+    #[target_feature(enable = "avx512f,fma")]
     pub fn splat(x: f64) -> D8 {
         D8(_mm512_set1_pd(x))
     }
@@ -41,9 +41,9 @@ impl D8 {
     /// A constructor.
     ///
     /// # Safety
-    /// The CPU must have AVX-512F (this makes the token that the other operations rely on).
+    /// The CPU must have AVX-512F and FMA (this makes the token that the other operations rely on).
     #[inline]
-    #[target_feature(enable = "avx512f")]
+    #[target_feature(enable = "avx512f,fma")]
     pub fn from_array(a: [f64; 8]) -> D8 {
         // SAFETY: `a` holds the eight f64 the unaligned load reads.
         D8(unsafe { _mm512_loadu_pd(a.as_ptr()) })
@@ -52,9 +52,9 @@ impl D8 {
     /// A constructor: eight f32 lanes (four in each of `a`), widened (exactly).
     ///
     /// # Safety
-    /// The CPU must have AVX-512F (this makes the token that the other operations rely on).
+    /// The CPU must have AVX-512F and FMA (this makes the token that the other operations rely on).
     #[inline]
-    #[target_feature(enable = "avx512f")]
+    #[target_feature(enable = "avx512f,fma")]
     pub fn lanes_f32(a: &[glam::Vec4; 2]) -> D8 {
         D8(_mm512_cvtps_pd(_mm256_set_m128(a[1].into(), a[0].into())))
     }
@@ -68,6 +68,12 @@ impl D8 {
         out
     }
 
+    /// self·b + c with one rounding (f64::mul_add).
+    #[inline(always)]
+    pub fn fma(self, b: D8, c: D8) -> D8 {
+        // SAFETY: `self` is a D8: the CPU has AVX-512F (module text).
+        unsafe { D8(_mm512_fmadd_pd(self.0, b.0, c.0)) }
+    }
     #[inline(always)]
     pub fn sqrt(self) -> D8 {
         // SAFETY: `self` is a D8: the CPU has AVX-512F (module text).
@@ -181,9 +187,9 @@ impl S16 {
     /// A constructor.
     ///
     /// # Safety
-    /// The CPU must have AVX-512F (this makes the token that the other operations rely on).
+    /// The CPU must have AVX-512F and FMA (this makes the token that the other operations rely on).
     #[inline]
-    #[target_feature(enable = "avx512f")]
+    #[target_feature(enable = "avx512f,fma")]
     pub fn splat(x: f32) -> S16 {
         S16(_mm512_set1_ps(x))
     }
@@ -208,6 +214,12 @@ impl S16 {
         }
     }
 
+    /// self·b + c with one rounding (f32::mul_add).
+    #[inline(always)]
+    pub fn fma(self, b: S16, c: S16) -> S16 {
+        // SAFETY: `self` is an S16: the CPU has AVX-512F (module text).
+        unsafe { S16(_mm512_fmadd_ps(self.0, b.0, c.0)) }
+    }
     #[inline(always)]
     pub fn sqrt(self) -> S16 {
         // SAFETY: `self` is an S16: the CPU has AVX-512F (module text).
@@ -228,7 +240,7 @@ impl S16 {
             let r = (x - n * s(LN2_HI)) - n * s(LN2_LO);
             let mut p = s(TAYLOR[0]);
             for c in &TAYLOR[1..] {
-                p = p * r + s(*c);
+                p = p.fma(r, s(*c));
             }
             let bits = _mm512_sub_epi32(_mm512_castps_si512(t.0), _mm512_set1_epi32(ROUND32.to_bits() as i32));
             let scale = _mm512_slli_epi32::<23>(_mm512_add_epi32(bits, _mm512_set1_epi32(127)));
@@ -301,14 +313,14 @@ mod tests {
     /// The lanes do what the scalar operations do, bit for bit, NaN and signed zeros included.
     #[test]
     fn lanes_match_scalar_operations() {
-        if !std::is_x86_feature_detected!("avx512f") {
+        if !(std::is_x86_feature_detected!("avx512f") && std::is_x86_feature_detected!("fma")) {
             return;
         }
-        // SAFETY: AVX-512F was just detected.
+        // SAFETY: AVX-512F and FMA were just detected.
         unsafe { check() }
     }
 
-    #[target_feature(enable = "avx512f")]
+    #[target_feature(enable = "avx512f,fma")]
     fn check() {
         let xs = [1.5, -0.0, 0.0, -2.25, f64::NAN, f64::INFINITY, 3e-300, -7.0];
         for (i, &a) in xs.iter().enumerate() {
@@ -322,6 +334,10 @@ mod tests {
             same(-fa, -a);
             same(fa.abs(), a.abs());
             same(fa.copysign(fb), a.copysign(b));
+            // The fused multiply-add rounds once, as f64::mul_add.
+            let c = xs[(i + 5) % xs.len()];
+            same(fa.fma(fb, D8::splat(c)), a.mul_add(b, c));
+            same(D8::splat(0.1).fma(fa, D8::splat(1.0 / 3.0)), 0.1f64.mul_add(a, 1.0 / 3.0));
             // NaN in either: the second operand (as the AVX2 lanes).
             same(fa.max(fb), if a.is_nan() || b.is_nan() { b } else { a.max(b) });
             same(fa.min(fb), if a.is_nan() || b.is_nan() { b } else { a.min(b) });
@@ -340,7 +356,8 @@ mod tests {
             assert_eq!(m.same(fa.le(fb)).bits() == 0xFF, (a < b) == (a <= b));
             assert_eq!(m.pick(K8(0xFF), K8(0)), m);
         }
-        // S16: the halves round and widen as `as` does, and exp is exp_lanes bit for bit.
+        // S16: the halves round and widen as `as` does, and exp is exp_lanes but for the
+        // rounding of its fused polynomial steps: within 2 ulps.
         for k in 0..2000 {
             let x = -90.0 + 0.0451 * k as f64;
             let lo = D8::from_array([x, x + 0.01, x - 0.013, 0.5 * x, -x, 2.0 * x, x - 1.0, 0.1]);
@@ -353,9 +370,11 @@ mod tests {
                 };
                 [e(&v[..4]), e(&v[4..])].concat()
             };
-            let got = |f: D8| f.to_array().map(|x| (x as f32).to_bits()).to_vec();
-            assert_eq!(got(a), want(lo.to_array()), "x = {x}");
-            assert_eq!(got(b), want(hi.to_array()), "x = {x}");
+            let ulps = |f: D8, w: Vec<u32>| {
+                f.to_array().iter().zip(w).map(|(&x, w)| ((x as f32).to_bits() as i64 - w as i64).abs()).max()
+            };
+            assert!(ulps(a, want(lo.to_array())) <= Some(2), "x = {x}");
+            assert!(ulps(b, want(hi.to_array())) <= Some(2), "x = {x}");
         }
         let v = D8::from_array([1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0]);
         assert_eq!(v.to_array(), [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0]);

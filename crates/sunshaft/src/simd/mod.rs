@@ -5,14 +5,17 @@
 //! (`wide` follows the crate's `target-feature` flags, `std::simd` is not stable), while the
 //! renderer is one binary that chooses AVX2 at run time.
 //!
-//! Soundness: an [`F4`] or [`M4`] can only be made by functions compiled with the AVX2
-//! target feature (`#[target_feature(enable = "avx2")]`), which safe code can only call from
-//! code compiled with that feature, and other code only through `unsafe` after checking that
-//! the CPU has it. So where an `F4` exists, the CPU has AVX2, and the operators below may use
-//! its instructions (their `unsafe` blocks rely on exactly this).
+//! Soundness: an [`F4`], [`F8`] or [`M4`] can only be made by functions compiled with the
+//! AVX2 and FMA target features (`#[target_feature(enable = "avx2,fma")]`), which safe code
+//! can only call from code compiled with those features, and other code only through
+//! `unsafe` after checking that the CPU has them. So where an `F4` exists, the CPU has AVX2
+//! and FMA, and the operators below may use their instructions (their `unsafe` blocks rely
+//! on exactly this).
 //!
-//! Every operation is one IEEE instruction, as the scalar code's, and nothing is fused, so
-//! a kernel that repeats the scalar code's operations in its order gives the same bits.
+//! Every operation is one IEEE instruction, as the scalar code's; `fma` is the fused
+//! multiply-add (one rounding, as `f64::mul_add`), which the kernels use where the scalar
+//! code multiplies and adds: their lanes agree with the scalar path to rounding, not in
+//! every bit.
 
 #![cfg(target_arch = "x86_64")]
 
@@ -37,9 +40,9 @@ impl F4 {
     /// A constructor.
     ///
     /// # Safety
-    /// The CPU must have AVX2 (this makes the token that the other operations rely on).
+    /// The CPU must have AVX2 and FMA (this makes the token that the other operations rely on).
     #[inline]
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,fma")]
     pub fn splat(x: f64) -> F4 {
         F4(_mm256_set1_pd(x))
     }
@@ -47,9 +50,9 @@ impl F4 {
     /// A constructor.
     ///
     /// # Safety
-    /// The CPU must have AVX2 (this makes the token that the other operations rely on).
+    /// The CPU must have AVX2 and FMA (this makes the token that the other operations rely on).
     #[inline]
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,fma")]
     pub fn from_array(a: [f64; 4]) -> F4 {
         F4(_mm256_set_pd(a[3], a[2], a[1], a[0]))
     }
@@ -58,9 +61,9 @@ impl F4 {
     /// eight-lane type ([`avx512::D8::lanes_f32`]).
     ///
     /// # Safety
-    /// The CPU must have AVX2 (this makes the token that the other operations rely on).
+    /// The CPU must have AVX2 and FMA (this makes the token that the other operations rely on).
     #[inline]
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,fma")]
     pub fn lanes_f32(a: &[glam::Vec4; 2]) -> F4 {
         F4(_mm256_cvtps_pd(a[0].into()))
     }
@@ -74,6 +77,12 @@ impl F4 {
         out
     }
 
+    /// self·b + c with one rounding (f64::mul_add).
+    #[inline(always)]
+    pub fn fma(self, b: F4, c: F4) -> F4 {
+        // SAFETY: `self` is an F4: the CPU has AVX2 and FMA (module text).
+        unsafe { F4(_mm256_fmadd_pd(self.0, b.0, c.0)) }
+    }
     #[inline(always)]
     pub fn sqrt(self) -> F4 {
         // SAFETY: `self` is an F4 or M4: the CPU has AVX2 (module text).
@@ -154,9 +163,9 @@ impl M4 {
     /// A constructor.
     ///
     /// # Safety
-    /// The CPU must have AVX2 (this makes the token that the other operations rely on).
+    /// The CPU must have AVX2 and FMA (this makes the token that the other operations rely on).
     #[inline]
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,fma")]
     pub fn none() -> M4 {
         M4(_mm256_setzero_pd())
     }
@@ -194,9 +203,9 @@ impl F8 {
     /// A constructor.
     ///
     /// # Safety
-    /// The CPU must have AVX2 (this makes the token that the other operations rely on).
+    /// The CPU must have AVX2 and FMA (this makes the token that the other operations rely on).
     #[inline]
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,fma")]
     pub fn splat(x: f32) -> F8 {
         F8(_mm256_set1_ps(x))
     }
@@ -204,9 +213,9 @@ impl F8 {
     /// A constructor.
     ///
     /// # Safety
-    /// The CPU must have AVX2 (this makes the token that the other operations rely on).
+    /// The CPU must have AVX2 and FMA (this makes the token that the other operations rely on).
     #[inline]
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,fma")]
     pub fn from_array(a: [f32; 8]) -> F8 {
         // SAFETY: `a` holds the eight f32 the unaligned load reads.
         F8(unsafe { _mm256_loadu_ps(a.as_ptr()) })
@@ -252,6 +261,12 @@ impl F8 {
         }
     }
 
+    /// self·b + c with one rounding (f32::mul_add).
+    #[inline(always)]
+    pub fn fma(self, b: F8, c: F8) -> F8 {
+        // SAFETY: `self` is an F8: the CPU has AVX2 and FMA (module text).
+        unsafe { F8(_mm256_fmadd_ps(self.0, b.0, c.0)) }
+    }
     #[inline(always)]
     pub fn sqrt(self) -> F8 {
         // SAFETY: `self` is an F8: the CPU has AVX2 (module text).
@@ -272,7 +287,7 @@ impl F8 {
             let r = (x - n * s(LN2_HI)) - n * s(LN2_LO);
             let mut p = s(TAYLOR[0]);
             for c in &TAYLOR[1..] {
-                p = p * r + s(*c);
+                p = p.fma(r, s(*c));
             }
             let bits = _mm256_sub_epi32(_mm256_castps_si256(t.0), _mm256_set1_epi32(ROUND32.to_bits() as i32));
             let scale = _mm256_slli_epi32::<23>(_mm256_add_epi32(bits, _mm256_set1_epi32(127)));
@@ -330,14 +345,14 @@ mod tests {
     /// The lanes do what the scalar operations do, bit for bit, NaN and signed zeros included.
     #[test]
     fn lanes_match_scalar_operations() {
-        if !std::is_x86_feature_detected!("avx2") {
+        if !(std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma")) {
             return;
         }
-        // SAFETY: AVX2 was just detected.
+        // SAFETY: AVX2 and FMA were just detected.
         unsafe { check() }
     }
 
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,fma")]
     fn check() {
         let xs = [1.5, -0.0, 0.0, -2.25, f64::NAN, f64::INFINITY, 3e-300, -7.0];
         for (i, &a) in xs.iter().enumerate() {
@@ -351,6 +366,10 @@ mod tests {
             same(-fa, -a);
             same(fa.abs(), a.abs());
             same(fa.copysign(fb), a.copysign(b));
+            // The fused multiply-add rounds once, as f64::mul_add.
+            let c = xs[(i + 5) % xs.len()];
+            same(fa.fma(fb, F4::splat(c)), a.mul_add(b, c));
+            same(F4::splat(0.1).fma(fa, F4::splat(1.0 / 3.0)), 0.1f64.mul_add(a, 1.0 / 3.0));
             if !b.is_nan() {
                 same(fa.max(fb), a.max(b));
                 same(fa.min(fb), a.min(b));
@@ -369,16 +388,20 @@ mod tests {
             assert_eq!((!m).bits() == 0xF, a.partial_cmp(&b) != Some(std::cmp::Ordering::Less));
             assert_eq!(m.same(fa.le(fb)).bits() == 0xF, (a < b) == (a <= b));
         }
-        // F8: the halves round and widen as `as` does, and exp is exp_lanes bit for bit.
+        // F8: the halves round and widen as `as` does, and exp is exp_lanes but for the
+        // rounding of its fused polynomial steps: within 2 ulps.
         for k in 0..2000 {
             let x = -90.0 + 0.0451 * k as f64;
             let lo = F4::from_array([x, x + 0.01, x - 0.013, 0.5 * x]);
             let hi = F4::from_array([x * 0.3, -x * 1e-3, x + 0.5, 0.0]);
             let (a, b) = F8::from_halves(lo, hi).exp().halves();
             let want = |v: [f64; 4]| crate::integrate::fastexp::exp_lanes(glam::Vec4::from_array(v.map(|x| x as f32)));
-            let got = |f: F4| f.to_array().map(|x| (x as f32).to_bits());
-            assert_eq!(got(a), want(lo.to_array()).to_array().map(f32::to_bits), "x = {x}");
-            assert_eq!(got(b), want(hi.to_array()).to_array().map(f32::to_bits), "x = {x}");
+            let ulps = |f: F4, w: glam::Vec4| {
+                let w = w.to_array();
+                f.to_array().iter().zip(w).map(|(&x, w)| ((x as f32).to_bits() as i64 - w.to_bits() as i64).abs()).max()
+            };
+            assert!(ulps(a, want(lo.to_array())) <= Some(2), "x = {x}");
+            assert!(ulps(b, want(hi.to_array())) <= Some(2), "x = {x}");
         }
         let v = F4::from_array([1.0, 2.0, 3.0, 4.0]);
         assert_eq!(v.to_array(), [1.0, 2.0, 3.0, 4.0]);

@@ -81,8 +81,8 @@ impl Bvh {
             return;
         }
         #[cfg(target_arch = "x86_64")]
-        if std::is_x86_feature_detected!("avx2") {
-            // SAFETY: AVX2 was just detected.
+        if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+            // SAFETY: AVX2 and FMA (which `simd::F8` needs) were just detected.
             return unsafe { self.scan8(prims, &rays[..n], out) };
         }
         let four = |g: usize| {
@@ -98,7 +98,7 @@ impl Bvh {
     /// [`Bvh::scan`] with AVX2: the box test for eight rays in one register per quantity
     /// (the same f32 operations, lane = ray, as [`Packet4::test`]).
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,fma")]
     fn scan8(&self, prims: &[u32], rays: &[Ray], out: &mut Vec<PacketCandidate>) {
         use crate::simd::F8;
         let n = rays.len();
