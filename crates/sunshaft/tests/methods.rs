@@ -238,7 +238,7 @@ fn packets_agree_with_one_ray_at_a_time() {
                 }
             }
             assert!(crossings > 1000, "{model}, {width} lanes: only {crossings} crossings");
-            assert!(handed * 5 < tests, "{model}, {width} lanes: {handed} of {tests} beam tests handed over");
+            assert!(handed * 80 < tests, "{model}, {width} lanes: {handed} of {tests} beam tests handed over");
             eprintln!(
                 "{model}, {width} lanes: {crossings} crossings, {handed} of {tests} beam tests handed over, \
                  values within {worst:.1e}"

@@ -6,8 +6,7 @@
 //! the BVH segment boxes its rays may meet (`Accel::begin_tile`), each packet finds the
 //! union of its rays' candidate beams in that list, and the kernel ([`packet::x4::beam`],
 //! [`packet::x8::beam`]) settles each beam for all its rays in SIMD lanes, leaving the rare
-//! hard cases (chords that turn back at a fold, clipping at the ray's ends, near-degenerate
-//! sweeps) to the scalar path, which agrees with it to rounding. Otherwise a camera ray goes
+//! hard cases (chords that turn back at a fold, near-degenerate sweeps) to the scalar path, which agrees with it to rounding. Otherwise a camera ray goes
 //! through three passes over its candidates ([`Tracer::trace`]: edge roots, pieces,
 //! integrals). The whole ray path is compiled for the baseline x86-64 and for AVX2, chosen
 //! at run time (`render_tile`, [`packet_width`], [`simd_path`]).

@@ -13,11 +13,11 @@
 //! two roots, no two of the roots and range ends lie within the sliver tolerance where the
 //! sweep is ill-conditioned, the rays are in the beam on one s-interval, the sweep is well
 //! conditioned there, the chord does not turn back in the beam's fold band
-//! (`poly::surely_monotone`), it lies inside the ray's range, and (physical model) Simpson's
-//! rule passes its check. Then each u_k has one sign on an interval of s or on the
+//! (`poly::surely_monotone`), where it crosses an end of the ray's range Newton's method
+//! finds the crossing (`crossing`), and (physical model) Simpson's rule passes its check. Then each u_k has one sign on an interval of s or on the
 //! complement of one, the rays' interval is the intersection of the three (a max, a min and
 //! the gaps cut out), and the chord is one piece. A lane where any of this fails is marked
-//! `slow` (≈ 1% of beam tests on the production frame), and the caller traces that ray and
+//! `slow` (≈ 0.2% of beam tests on the production frame), and the caller traces that ray and
 //! beam with the scalar path, which gives the answer the renderer always gave. Every fast
 //! lane repeats the scalar path's floating-point operations in its order, except that it
 //! fuses each multiply-add (FMA: one rounding instead of two, and a tenth of the render
@@ -44,6 +44,27 @@ pub struct BeamOut<const N: usize> {
     /// series), the others are left to `integrate::sweep::thesis_piece`.
     pub value: [[f64; N]; 3],
     pub valued: u32,
+}
+
+/// `[e(0), e(1), e(2)]` for the expression `e` of `i`, written out (no closure, which a
+/// large kernel might leave uninlined).
+macro_rules! each3 {
+    (|$i:ident| $e:expr) => {
+        [
+            {
+                let $i = 0;
+                $e
+            },
+            {
+                let $i = 1;
+                $e
+            },
+            {
+                let $i = 2;
+                $e
+            },
+        ]
+    };
 }
 
 /// The kernel at one width: `$n` lanes of f64 in `$f`, masks `$m`, and `$h` with twice as
@@ -252,7 +273,7 @@ macro_rules! kernel {
             // r and the integrand too.
             let mid = v(0.5) * (sa + sb);
             let nodes = [sa, mid, sb];
-            let gn = nodes.map(|x| quad(&g, x));
+            let gn = each3!(|i| quad(&g, nodes[i]));
             slow = slow | inside & (ill(sa, gn[0]) | ill(mid, gn[1]) | ill(sb, gn[2]));
             // interval: the fold band, where the chord may turn back, unless surely not.
             let (fold_lo, fold_hi) = (sa.max(v(beam.s_fold)), sb.min(v(beam.s_fold_end)));
@@ -261,36 +282,60 @@ macro_rules! kernel {
                 slow = slow | band & !surely_monotone(&h, &g, fold_lo, fold_hi);
             }
             // clip: r at the ends (Sweep::r_at), inside the ray's range.
-            let inv = gn.map(|g| v(1.0) / g);
-            let r = [0, 1, 2].map(|i| {
-                let x = nodes[i];
-                -(v(h[3]).fma(x, v(h[2])).fma(x, v(h[1])).fma(x, v(h[0]))) * inv[i]
-            });
-            let (r0, r1) = (r[0], r[2]);
+            let r_at = |x: F, inv: F| -(v(h[3]).fma(x, v(h[2])).fma(x, v(h[1])).fma(x, v(h[0]))) * inv;
+            let mut inv = each3!(|i| v(1.0) / gn[i]);
+            let mut r = each3!(|i| r_at(nodes[i], inv[i]));
+            let (mut r0, mut r1) = (r[0], r[2]);
             slow = slow | inside & !(r0.is_finite() & r1.is_finite());
             let overlaps = r0.max(r1).gt(rays.r_min) & r0.min(r1).lt(rays.r_max);
-            for limit in [rays.r_min, rays.r_max] {
-                slow = slow | inside & overlaps & ((r0 - limit) * (r1 - limit)).lt(zero);
+            // Where r crosses a limit of the ray's range, the chord (monotone in r) ends at the
+            // one root of H + limit·G in it: Newton's method from the secant's guess, kept in
+            // the chord; a lane whose last step is not below 10⁻¹⁰ of the chord goes to the
+            // scalar path (`clip` and its root finder).
+            let (mut sa, mut sb) = (sa, sb);
+            let mut clipped = M::none();
+            for (limit, low) in [(rays.r_min, true), (rays.r_max, false)] {
+                let cross = inside & overlaps & !slow & ((r0 - limit) * (r1 - limit)).lt(zero);
+                if cross.bits() == 0 {
+                    continue;
+                }
+                let (x, converged) = crossing(&h, &g, limit, sa, sb);
+                slow = slow | cross & !converged;
+                let cut = cross & !slow;
+                // Keep the side inside the range (clip's keep_low_s).
+                let keep_low = if low { r0.gt(limit) } else { !r0.gt(limit) };
+                let (to_hi, to_lo) = (cut & keep_low, cut & !keep_low);
+                (sb, r1) = (to_hi.select(x, sb), to_hi.select(limit, r1));
+                (sa, r0) = (to_lo.select(x, sa), to_lo.select(limit, r0));
+                clipped = clipped | cut;
             }
-            let mut piece = active & inside & overlaps & !slow;
+            let (mut mid, mut nodes) = (mid, nodes);
+            if clipped.bits() != 0 {
+                // The integrand's nodes on the clipped chords.
+                mid = v(0.5) * (sa + sb);
+                nodes = [sa, mid, sb];
+                inv = each3!(|i| v(1.0) / quad(&g, nodes[i]));
+                r = each3!(|i| r_at(nodes[i], inv[i]));
+            }
+            let mut piece = active & inside & overlaps & !slow & sa.lt(sb);
             let mut value = [[0.0; N]; 3];
             if physical && piece.bits() != 0 {
                 // physical_piece: Simpson's rule on the nodes, checked against the trapezoid rule.
                 // weight_and_path, lane = ray: λ and r in f64, the weight in f32 with nodes a and m
                 // in one register of eight lanes, node b (twice) in another.
-                let l = [0, 1, 2].map(|i| [0, 1, 2].map(|k| quad(&u[k], nodes[i]) * inv[i]));
-                let pair = |i: usize, j: usize, f: &dyn Fn(usize) -> F| H::from_halves(f(i), f(j));
-                let tf = [0, 1, 2].map(|i| [0, 1, 2].map(|c| H::splat(beam.t[i][c] as f32)));
-                let k = PhaseConsts::new(medium.phase_g).k.map(|k| H::splat(k));
+                let l = each3!(|i| each3!(|k| quad(&u[k], nodes[i]) * inv[i]));
+                let tf = each3!(|i| each3!(|c| H::splat(beam.t[i][c] as f32)));
+                let k = PhaseConsts::new(medium.phase_g).k;
+                let k = each3!(|i| H::splat(k[i]));
                 let weight_at = |i: usize, j: usize| {
-                    let lk = |k: usize| pair(i, j, &|n| l[n][k]);
+                    let lk = |k: usize| H::from_halves(l[i][k], l[j][k]);
                     let (l0, l1, l2) = (lk(0), lk(1), lk(2));
-                    let d = [0, 1, 2].map(|c| l2.fma(tf[2][c], l1.fma(tf[1][c], l0 * tf[0][c])));
+                    let d = each3!(|c| l2.fma(tf[2][c], l1.fma(tf[1][c], l0 * tf[0][c])));
                     let w = &rays.w8;
                     let dl = d[2].fma(d[2], d[1].fma(d[1], d[0] * d[0])).sqrt();
                     let dw = d[2].fma(w[2], d[1].fma(w[1], d[0] * w[0]));
                     let q = dl / (k[0] * dl + k[1] * dw);
-                    let inv_abs = pair(i, j, &|n| inv[n].abs());
+                    let inv_abs = H::from_halves(inv[i].abs(), inv[j].abs());
                     (((((k[2] * inv_abs) * dl) * q) * q.sqrt()).halves(), dl.halves())
                 };
                 let ((wa, wm), (dla, dlm)) = weight_at(0, 1);
@@ -302,7 +347,7 @@ macro_rules! kernel {
                 // The attenuations (integrand_at_nodes: the exponent in f64, then f32 lanes): nodes
                 // a and m of each channel in one register, node b of two channels in another.
                 let arg = |c: usize, i: usize| -v(sig[c]) * path[i];
-                let att = [0, 1, 2].map(|c| H::from_halves(arg(c, 0), arg(c, 1)).exp().halves());
+                let att = each3!(|c| H::from_halves(arg(c, 0), arg(c, 1)).exp().halves());
                 let (b01, b22) = (
                     H::from_halves(arg(0, 2), arg(1, 2)).exp().halves(),
                     H::from_halves(arg(2, 2), arg(2, 2)).exp().halves(),
@@ -344,6 +389,28 @@ macro_rules! kernel {
             }
         }
 
+        /// Where r(s) = −H(s)/G(s) crosses `limit` on [sa, sb] (once: r is monotone there):
+        /// the root of H + limit·G by Newton's method from the secant's guess, kept in the
+        /// chord, and whether it converged (its last step below 10⁻¹⁰ of the chord). Apart
+        /// from the kernel, which needs it in few calls, to keep the kernel small enough to
+        /// inline its helpers.
+        #[inline(never)]
+        #[target_feature(enable = $feature)]
+        fn crossing(h: &[f64; 4], g: &[F; 3], limit: F, sa: F, sb: F) -> (F, M) {
+            let v = F::splat;
+            let k = [limit.fma(g[0], v(h[0])), limit.fma(g[1], v(h[1])), limit.fma(g[2], v(h[2])), v(h[3])];
+            let kv = |x: F| k[3].fma(x, k[2]).fma(x, k[1]).fma(x, k[0]);
+            let kd = |x: F| (v(3.0) * k[3]).fma(x, v(2.0) * k[2]).fma(x, k[1]);
+            let (ka, kb) = (kv(sa), kv(sb));
+            let mut x = (sb - sa).fma(ka / (ka - kb), sa);
+            let mut step = v(f64::INFINITY);
+            for _ in 0..4 {
+                step = kv(x) / kd(x);
+                x = (x - step).max(sa).min(sb);
+            }
+            (x, step.abs().le(v(1e-10) * (sb - sa)))
+        }
+
         /// The thesis model on each lane's piece [s0, s1] (r from r0 to r1): `thesis_piece` and
         /// eq. 3.6 (`integrate::thesis::eq_3_6`) lane = ray, the same operations, for the lanes where
         /// every channel's bM is below 0.5 (its series; the mask says which).
@@ -366,7 +433,7 @@ macro_rules! kernel {
             let m = ((rb - ra) + sb) - sa;
             let (e, b) = (medium.irradiance, medium.sigma_t);
             let (e, b) = ([e.x, e.y, e.z], [b.x, b.y, b.z]);
-            let k = b.map(|b| v(b) * m);
+            let k = each3!(|c| v(b[c]) * m);
             let small = k[0].abs().lt(v(0.5)) & k[1].abs().lt(v(0.5)) & k[2].abs().lt(v(0.5));
             let series = |k: F, c: &[f64; 16]| c.iter().rev().fold(v(0.0), |acc, &cn| acc.fma(-k, v(cn)));
             // The attenuation to the entry, e^{−b(r1+s1)}, in f32 lanes (exp_rgb).
