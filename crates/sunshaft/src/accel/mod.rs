@@ -133,7 +133,13 @@ impl Accel {
     /// packets walk the hierarchy.
     pub fn begin_tile(&self, rays: &[Ray], q: &mut Query) {
         q.in_tile = match self {
-            Accel::Bvh(bvh) => bvh.frustum(rays, &mut q.tile) && q.tile.len() <= MAX_TILE_LIST,
+            Accel::Bvh(bvh) => {
+                let listed = bvh.frustum(rays, &mut q.tile, MAX_TILE_LIST) && q.tile.len() <= MAX_TILE_LIST;
+                if listed {
+                    bvh.sort_by_beam(&mut q.tile);
+                }
+                listed
+            }
             Accel::None(_) => false,
         };
     }

@@ -47,9 +47,10 @@ impl Bvh {
 impl Bvh {
     /// The segment boxes (primitive indices) that some of `rays`, all from one origin, may
     /// pass through: a superset of every ray's hits (a tile of pixels shares one list, which
-    /// [`Bvh::scan`] then tests ray by ray), sorted by beam, so that a beam's segments are
-    /// next to each other. False, with an empty list, if the rays do not share an origin.
-    pub fn frustum(&self, rays: &[Ray], out: &mut Vec<u32>) -> bool {
+    /// [`Bvh::scan`] then tests ray by ray, once sorted by [`Bvh::sort_by_beam`]). False, with
+    /// an empty list, if the rays do not share an origin. Past `limit` boxes the walk stops:
+    /// a list longer than `limit` is incomplete, and only says that there are more.
+    pub fn frustum(&self, rays: &[Ray], out: &mut Vec<u32>, limit: usize) -> bool {
         out.clear();
         if rays.iter().any(|r| r.origin != rays[0].origin) {
             return false;
@@ -58,18 +59,25 @@ impl Bvh {
             return true;
         }
         let cone = Cone::new(self, rays.iter());
+        // Once the list is over `limit`, no more nodes are opened.
+        let full = std::cell::Cell::new(false);
         self.walk(
-            |node| cone.test(node),
+            |node| if full.get() { 0 } else { cone.test(node) },
             |first, count| {
-                out.extend((first..first + count).filter(|&k| cone.test_box(&self.prims[k].bounds)).map(|k| k as u32))
+                out.extend((first..first + count).filter(|&k| cone.test_box(&self.prims[k].bounds)).map(|k| k as u32));
+                full.set(out.len() > limit);
             },
         );
-        out.sort_unstable_by_key(|&k| self.prims[k as usize].beam);
         true
     }
 
+    /// Sorts a [`Bvh::frustum`] list by beam, as [`Bvh::scan`] needs it.
+    pub fn sort_by_beam(&self, list: &mut [u32]) {
+        list.sort_unstable_by_key(|&k| self.prims[k as usize].beam);
+    }
+
     /// The candidates of `rays` (up to [`PACKET`], from one origin) over a [`Bvh::frustum`]
-    /// list made for rays that include these, into `out`: per beam that some of them pass,
+    /// list made for rays that include these and sorted by [`Bvh::sort_by_beam`], into `out`: per beam that some of them pass,
     /// the lanes and each lane's union of its segments' s-ranges (the hits of
     /// [`Bvh::traverse`] for each ray: the list holds all of them). The list is sorted by
     /// beam, so a beam's segments come one after another and merge into the last candidate,
