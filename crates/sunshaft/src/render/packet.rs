@@ -227,11 +227,11 @@ macro_rules! kernel {
             }
             // The set where all u_k have the sign τ (+ or −): each u_k has it on an interval
             // [lo, hi], or, with two roots and sign τ at s_lo, outside the gap (ra, rb).
-            let on_sign = |tau: bool| {
+            let on_sign = |tau: M| {
                 let (mut lo, mut hi) = (s_lo, s_hi);
                 let mut gaps = [(inf, inf); 3];
                 for k in 0..3 {
-                    let same = if tau { sign[k] } else { !sign[k] };
+                    let same = sign[k].same(tau);
                     let (none, two) = (ra[k].is_nan(), !rb[k].is_nan());
                     lo = lo.max(same.select(s_lo, none.select(inf, ra[k])));
                     hi = hi.min(same.select((none | two).select(s_hi, ra[k]), two.select(rb[k], s_hi)));
@@ -248,13 +248,27 @@ macro_rules! kernel {
                 }
                 (lo, hi, split)
             };
-            let (a_pos, b_pos, split_pos) = on_sign(true);
-            let (a_neg, b_neg, split_neg) = on_sign(false);
-            let (pos, neg) = (a_pos.lt(b_pos), a_neg.lt(b_neg));
-            slow = slow | pos & neg | split_pos | split_neg;
-            let (sa, sb) = (pos.select(a_pos, a_neg), pos.select(b_pos, b_neg));
+            // Where G = Σ u_k keeps one sign τ on the range (nearly always), only the set of
+            // sign τ can hold points (u_k all of sign −τ would sum to sign −τ): one set to
+            // find. Elsewhere both, and a lane with points in both goes to the scalar path.
+            let (g_lo, g_hi) = (quad(&g, s_lo), quad(&g, s_hi));
+            let g2 = v(2.0) * g[2];
+            let (gd_lo, gd_hi) = (g2.fma(s_lo, g[1]), g2.fma(s_hi, g[1]));
+            let turns = gd_lo.lt(zero) & gd_hi.gt(zero) | gd_lo.gt(zero) & gd_hi.lt(zero);
+            let definite = (g_lo.gt(zero) & g_hi.gt(zero) | g_lo.lt(zero) & g_hi.lt(zero)) & !turns;
+            let (sa, sb, found) = if (active & !definite).bits() == 0 {
+                let (a, b, split) = on_sign(g_lo.gt(zero));
+                slow = slow | split;
+                (a, b, a.lt(b))
+            } else {
+                let (a_pos, b_pos, split_pos) = on_sign(!M::none());
+                let (a_neg, b_neg, split_neg) = on_sign(M::none());
+                let (pos, neg) = (a_pos.lt(b_pos), a_neg.lt(b_neg));
+                slow = slow | pos & neg | split_pos | split_neg;
+                (pos.select(a_pos, a_neg), pos.select(b_pos, b_neg), pos | neg)
+            };
             // An inside stretch no longer than `tiny` is dropped (as pieces_on does).
-            let inside = (pos | neg) & (sb - sa).gt(v(1e-13 * (1.0 + beam.s_max)));
+            let inside = found & (sb - sa).gt(v(1e-13 * (1.0 + beam.s_max)));
             if (inside & active).bits() == 0 {
                 // No ray is in the beam (a third of the calls): nothing more to find.
                 let none = [0.0; N];
