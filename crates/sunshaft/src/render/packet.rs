@@ -163,11 +163,6 @@ macro_rules! kernel {
             let (mut ra, mut rb) = ([nan; 3], [nan; 3]);
             for k in 0..3 {
                 let [a, b, c] = u[k];
-                let (f_lo, f_hi) = (s_lo.fma(s_lo.fma(c, b), a), s_hi.fma(s_hi.fma(c, b), a));
-                let c2 = v(2.0) * c;
-                let (d_lo, d_hi) = (c2.fma(s_lo, b), c2.fma(s_hi, b));
-                let extremum_inside = d_lo.lt(zero) & d_hi.gt(zero) | d_lo.gt(zero) & d_hi.lt(zero);
-                let may_vanish = !(f_lo.gt(zero) & f_hi.gt(zero) | f_lo.lt(zero) & f_hi.lt(zero)) | extremum_inside;
                 let disc = (v(-4.0) * c).fma(a, b * b);
                 let q = v(-0.5) * (b + disc.max(zero).sqrt().copysign(b));
                 let inv_qc = v(1.0) / (q * c);
@@ -182,8 +177,11 @@ macro_rules! kernel {
                 let p1 = linear.select(nan, no_real.select(nan, double_zero.select(zero, x1)));
                 let (below0, below1) = (p0.le(s_lo), p1.le(s_lo));
                 let by_roots = linear.pick(below0.same(b.gt(zero)), c.gt(zero).same(below0.same(below1)));
-                sign[k] = may_vanish.pick(by_roots, f_lo.gt(zero));
-                let keep = |x: F| (may_vanish & x.gt(s_lo) & x.lt(s_hi)).select(x, nan);
+                // The sign at s_lo from where the roots lie (the scalar path reads it off u(s_lo)
+                // where u cannot vanish in range; the two differ only next to a root, which the
+                // cut checks below hand to the scalar path).
+                sign[k] = by_roots;
+                let keep = |x: F| (x.gt(s_lo) & x.lt(s_hi)).select(x, nan);
                 let (r0, r1) = (keep(p0), keep(p1));
                 let two = !(r0.is_nan() | r1.is_nan());
                 ra[k] = two.select(r0.min(r1), r0.is_nan().select(r1, r0));
