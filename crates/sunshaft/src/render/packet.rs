@@ -178,8 +178,11 @@ macro_rules! kernel {
                 let (below0, below1) = (p0.le(s_lo), p1.le(s_lo));
                 let by_roots = linear.pick(below0.same(b.gt(zero)), c.gt(zero).same(below0.same(below1)));
                 // The sign at s_lo from where the roots lie (the scalar path reads it off u(s_lo)
-                // where u cannot vanish in range; the two differ only next to a root, which the
-                // cut checks below hand to the scalar path).
+                // where u cannot vanish in range). The two can differ only where a root lies
+                // within rounding of s_lo: one just above it, the cut checks below hand over;
+                // one just below it would flip the sign, which needs s_lo (a segment's end in
+                // f32, or 0) within ≈ 1e-15 relative of a root — as where u may vanish, in the
+                // scalar path too. Handing those over as well cost 4–5% (BENCHMARKS.md).
                 sign[k] = by_roots;
                 let keep = |x: F| (x.gt(s_lo) & x.lt(s_hi)).select(x, nan);
                 let (r0, r1) = (keep(p0), keep(p1));
