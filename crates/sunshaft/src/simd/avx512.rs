@@ -226,43 +226,32 @@ impl S16 {
         unsafe { S16(_mm512_sqrt_ps(self.0)) }
     }
 
-    /// e^x lane by lane: `integrate::fastexp::exp_lanes`, step by step (the same bits).
+    /// e^x lane by lane: `integrate::fastexp::exp_lanes` step by step, its polynomial's
+    /// multiply-adds fused (within 2 ulps of it).
     #[inline(always)]
     pub fn exp(self) -> S16 {
-        use crate::integrate::fastexp::{CLAMP, LN2_HI, LN2_LO, ROUND32, TAYLOR};
-        // SAFETY: `self` is an S16: the CPU has AVX-512F (module text).
+        // SAFETY: `self` is an S16: the CPU has AVX-512F and FMA (module text).
         unsafe {
-            let s = |x: f32| S16(_mm512_set1_ps(x));
-            // glam's clamp: max with the lower bound, then min with the upper.
-            let x = S16(_mm512_min_ps(_mm512_max_ps(self.0, s(CLAMP.0).0), s(CLAMP.1).0));
-            let t = x * s(std::f32::consts::LOG2_E) + s(ROUND32);
-            let n = t - s(ROUND32);
-            let r = (x - n * s(LN2_HI)) - n * s(LN2_LO);
-            let mut p = s(TAYLOR[0]);
-            for c in &TAYLOR[1..] {
-                p = p.fma(r, s(*c));
-            }
-            let bits = _mm512_sub_epi32(_mm512_castps_si512(t.0), _mm512_set1_epi32(ROUND32.to_bits() as i32));
-            let scale = _mm512_slli_epi32::<23>(_mm512_add_epi32(bits, _mm512_set1_epi32(127)));
-            p * S16(_mm512_castsi512_ps(scale))
+            exp_steps!(
+                S16,
+                self,
+                _mm512_set1_ps,
+                _mm512_min_ps,
+                _mm512_max_ps,
+                _mm512_castps_si512,
+                _mm512_castsi512_ps,
+                _mm512_set1_epi32,
+                _mm512_sub_epi32,
+                _mm512_add_epi32,
+                _mm512_slli_epi32
+            )
         }
     }
 }
 
-// SAFETY (every `unsafe` block below): the operands are `D8`s or `S16`s, which exist only
-// where the CPU has AVX-512F (module text), so the instruction exists.
-macro_rules! binary {
-    ($trait:ident, $method:ident, $ty:ident, $intrinsic:ident) => {
-        impl $trait for $ty {
-            type Output = $ty;
-            #[inline(always)]
-            fn $method(self, o: $ty) -> $ty {
-                $ty(unsafe { $intrinsic(self.0, o.0) })
-            }
-        }
-    };
-}
-
+// SAFETY (every `unsafe` block the `binary!` lines below make): the operands are `D8`s or
+// `S16`s, which exist only where the CPU has AVX-512F and FMA (module text), so the
+// instruction exists.
 binary!(Add, add, D8, _mm512_add_pd);
 binary!(Sub, sub, D8, _mm512_sub_pd);
 binary!(Mul, mul, D8, _mm512_mul_pd);

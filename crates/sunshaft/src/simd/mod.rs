@@ -19,6 +19,44 @@
 
 #![cfg(target_arch = "x86_64")]
 
+/// `impl $trait for $ty` by the one intrinsic `$intrinsic` on the lanes (`$ty` a lane type
+/// here or in [`avx512`]: see each module's soundness text for its `unsafe`).
+macro_rules! binary {
+    ($trait:ident, $method:ident, $ty:ident, $intrinsic:ident) => {
+        impl $trait for $ty {
+            type Output = $ty;
+            #[inline(always)]
+            fn $method(self, o: $ty) -> $ty {
+                $ty(unsafe { $intrinsic(self.0, o.0) })
+            }
+        }
+    };
+}
+
+/// The steps of `integrate::fastexp::exp_lanes` on `$x` of the f32 lane type `$t` (which has
+/// `*`, `+`, `-` and `fma`), with that width's intrinsics for the rest: clamp (glam's order:
+/// max with the lower bound, then min with the upper), the reduction by ln 2, the Taylor
+/// polynomial by fused steps, and 2^n from t's bits. One text for [`F8::exp`] and
+/// `avx512::S16::exp`; to be expanded inside an `unsafe` block whose lane type's token
+/// holds.
+macro_rules! exp_steps {
+    ($t:ident, $x:expr, $set1:ident, $min:ident, $max:ident, $to_int:ident, $to_float:ident,
+     $set1_int:ident, $sub_int:ident, $add_int:ident, $shift_left:ident) => {{
+        use crate::integrate::fastexp::{CLAMP, LN2_HI, LN2_LO, ROUND32, TAYLOR};
+        let s = |x: f32| $t($set1(x));
+        let x = $t($min($max($x.0, s(CLAMP.0).0), s(CLAMP.1).0));
+        let t = x * s(std::f32::consts::LOG2_E) + s(ROUND32);
+        let n = t - s(ROUND32);
+        let r = (x - n * s(LN2_HI)) - n * s(LN2_LO);
+        let mut p = s(TAYLOR[0]);
+        for c in &TAYLOR[1..] {
+            p = p.fma(r, s(*c));
+        }
+        let bits = $sub_int($to_int(t.0), $set1_int(ROUND32.to_bits() as i32));
+        p * $t($to_float($shift_left::<23>($add_int(bits, $set1_int(127)))))
+    }};
+}
+
 pub mod avx512;
 
 use std::arch::x86_64::*;
@@ -273,43 +311,32 @@ impl F8 {
         unsafe { F8(_mm256_sqrt_ps(self.0)) }
     }
 
-    /// e^x lane by lane: `integrate::fastexp::exp_lanes`, step by step (the same bits).
+    /// e^x lane by lane: `integrate::fastexp::exp_lanes` step by step, its polynomial's
+    /// multiply-adds fused (within 2 ulps of it).
     #[inline(always)]
     pub fn exp(self) -> F8 {
-        use crate::integrate::fastexp::{CLAMP, LN2_HI, LN2_LO, ROUND32, TAYLOR};
-        // SAFETY: `self` is an F8: the CPU has AVX2 (module text).
+        // SAFETY: `self` is an F8: the CPU has AVX2 and FMA (module text).
         unsafe {
-            let s = |x: f32| F8(_mm256_set1_ps(x));
-            // glam's clamp: max with the lower bound, then min with the upper.
-            let x = F8(_mm256_min_ps(_mm256_max_ps(self.0, s(CLAMP.0).0), s(CLAMP.1).0));
-            let t = x * s(std::f32::consts::LOG2_E) + s(ROUND32);
-            let n = t - s(ROUND32);
-            let r = (x - n * s(LN2_HI)) - n * s(LN2_LO);
-            let mut p = s(TAYLOR[0]);
-            for c in &TAYLOR[1..] {
-                p = p.fma(r, s(*c));
-            }
-            let bits = _mm256_sub_epi32(_mm256_castps_si256(t.0), _mm256_set1_epi32(ROUND32.to_bits() as i32));
-            let scale = _mm256_slli_epi32::<23>(_mm256_add_epi32(bits, _mm256_set1_epi32(127)));
-            p * F8(_mm256_castsi256_ps(scale))
+            exp_steps!(
+                F8,
+                self,
+                _mm256_set1_ps,
+                _mm256_min_ps,
+                _mm256_max_ps,
+                _mm256_castps_si256,
+                _mm256_castsi256_ps,
+                _mm256_set1_epi32,
+                _mm256_sub_epi32,
+                _mm256_add_epi32,
+                _mm256_slli_epi32
+            )
         }
     }
 }
 
-// SAFETY (every `unsafe` block below): the operands are `F4`s or `M4`s, which exist only
-// where the CPU has AVX2 (module text), so the AVX instruction exists.
-macro_rules! binary {
-    ($trait:ident, $method:ident, $ty:ident, $intrinsic:ident) => {
-        impl $trait for $ty {
-            type Output = $ty;
-            #[inline(always)]
-            fn $method(self, o: $ty) -> $ty {
-                $ty(unsafe { $intrinsic(self.0, o.0) })
-            }
-        }
-    };
-}
-
+// SAFETY (every `unsafe` block the `binary!` lines below make): the operands are `F4`s, `F8`s
+// or `M4`s, which exist only where the CPU has AVX2 and FMA (module text), so the AVX
+// instruction exists.
 binary!(Add, add, F4, _mm256_add_pd);
 binary!(Sub, sub, F4, _mm256_sub_pd);
 binary!(Mul, mul, F4, _mm256_mul_pd);
