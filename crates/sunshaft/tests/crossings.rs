@@ -39,7 +39,7 @@ fn beam(spread: f64) -> Beam {
         irradiance: Rgb::ONE,
         ior: 1.33,
         model: Model::Physical,
-        floor_depth: None,
+        floor: None,
         s_cutoff: 25.0,
     };
     make_beam(p, t, Rgb::new(0.4, 0.45, 0.5), &settings)

@@ -27,7 +27,7 @@ fn downward_flux_through_any_plane_equals_the_flux_in() {
         irradiance: Rgb::ONE,
         ior: 1.33,
         model: Model::Physical,
-        floor_depth: None,
+        floor: None,
         s_cutoff: 200.0,
     };
     let beams = build_beams(&mesh, &settings).beams;

@@ -297,3 +297,38 @@ fn tile_lists_give_the_same_candidates() {
     }
     assert!(packets > 10, "{packets} packets");
 }
+
+/// A camera whose rays all rise cuts the beams at its own height (`scene::prepare`'s view
+/// floor): nothing below can be seen. The same view as the middle rows of a taller image
+/// (same pixel spacing and centre), whose lower rows look down so that nothing is cut,
+/// must come out the same.
+#[test]
+fn cutting_beams_below_a_camera_that_looks_up_changes_nothing() {
+    let (rows, extra) = (27, 27);
+    let tall = rows + 2 * extra;
+    let half = 20f64.to_radians();
+    let tall_fov = 2.0 * (half.tan() * tall as f64 / rows as f64).atan().to_degrees();
+    let (up, back) = (30f64.to_radians().sin(), 30f64.to_radians().cos());
+    let look = format!("camera.look_at=[0, {}, {}]", -4.0 + up, 3.0 - back);
+    for model in ["physical", "thesis"] {
+        let m = format!("water.model={model}");
+        let base = [m.as_str(), look.as_str(), "camera.position=[0, -4, 3]"];
+        let narrow = wavy_scene(&[&base[..], &["camera.vertical_fov_deg=40", "camera.height=27"]].concat());
+        let (h, fov) = (format!("camera.height={tall}"), format!("camera.vertical_fov_deg={tall_fov}"));
+        let wide = wavy_scene(&[&base[..], &[h.as_str(), fov.as_str()]].concat());
+        // The narrow view's beams end about 4 m down (the camera's depth), the wide one's at
+        // the attenuation cut-off.
+        let longest = |s: &Scene| s.beams.iter().map(|b| b.s_max).fold(0.0, f64::max);
+        assert!(longest(&narrow) < 6.0 && longest(&wide) > 50.0, "{} {}", longest(&narrow), longest(&wide));
+        let a = render(&narrow, 0, &|_, _| {}).unwrap();
+        let b = render(&wide, 0, &|_, _| {}).unwrap();
+        let middle = Image {
+            width: b.width,
+            height: rows,
+            pixels: b.pixels[extra * b.width..(extra + rows) * b.width].to_vec(),
+        };
+        let (abs, rel) = compare(&a, &middle);
+        eprintln!("{model}: cut vs uncut: {abs:.1e} of peak, {rel:.1e} relative");
+        assert!(rel < 1e-6 && abs < 1e-6, "{model}: {abs} {rel}");
+    }
+}

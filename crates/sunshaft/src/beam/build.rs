@@ -17,8 +17,9 @@ pub struct BeamSettings {
     pub irradiance: Rgb,
     pub ior: f64,
     pub model: Model,
-    /// An opaque floor at y = −floor_depth: a beam ends once all of it is below the floor.
-    pub floor_depth: Option<f64>,
+    /// A height below which nothing is seen: a beam ends once all of it is below y = floor
+    /// (the water's opaque floor, or the lowest point any view ray reaches: `scene::prepare`).
+    pub floor: Option<f64>,
     /// The attenuation cut-off: beams end at s = s_cutoff (see `scene::prepare` for the
     /// choice of optical depth and what it costs in accuracy).
     pub s_cutoff: f64,
@@ -100,9 +101,9 @@ pub fn make_beam(p: [DVec3; 3], t: [DVec3; 3], flux: Rgb, settings: &BeamSetting
     let f = [t[1] - t[0], t[2] - t[0]];
     let c = [e[0].cross(e[1]), f[0].cross(e[1]) + e[0].cross(f[1]), f[0].cross(f[1])];
     let mut s_max = settings.s_cutoff;
-    if let Some(depth) = settings.floor_depth {
+    if let Some(floor) = settings.floor {
         // The beam is useless once every vertex ray is below the floor.
-        let s_floor = (0..3).map(|i| (p[i].y + depth) / (-t[i].y).max(1e-9)).fold(0.0, f64::max);
+        let s_floor = (0..3).map(|i| (p[i].y - floor) / (-t[i].y).max(1e-9)).fold(0.0, f64::max);
         s_max = s_max.min(s_floor.max(0.0));
     }
     let area = 0.5 * c[0].length();
@@ -163,7 +164,7 @@ pub(crate) mod tests {
             irradiance: Rgb::ONE,
             ior: 1.33,
             model: Model::Physical,
-            floor_depth: None,
+            floor: None,
             s_cutoff: 50.0,
         }
     }

@@ -46,6 +46,14 @@ impl Camera {
         (self.forward + x * self.right + y * self.up).normalize()
     }
 
+    /// Whether every view ray rises (direction y > 0). A direction is the image-plane point
+    /// normalized, whose y is affine in the point: on the image rectangle (every pixel's
+    /// sample offsets lie in it) it is least at a corner, so the four corners decide.
+    pub fn all_rays_rise(&self) -> bool {
+        let (x, y) = (self.tan_half * self.width as f64 / self.height as f64, self.tan_half);
+        [(-x, -y), (-x, y), (x, -y), (x, y)].iter().all(|&(a, b)| (self.forward + a * self.right + b * self.up).y > 0.0)
+    }
+
     /// The sub-pixel offsets of the `spp` samples: the centre for one sample, otherwise a
     /// stratified grid of ⌈√n⌉ columns (box filter).
     pub fn offsets(&self) -> Vec<(f64, f64)> {
@@ -85,6 +93,26 @@ mod tests {
         assert!((d - want).length() < 1e-12, "{d}");
         let c = cam.direction(100, 50, 0.0, 0.0);
         assert!((c - DVec3::NEG_Z).length() < 1e-12);
+    }
+
+    #[test]
+    fn rays_rise_when_the_whole_frustum_looks_up() {
+        let mut d = desc();
+        // Looking level: the lower half of the image looks down.
+        assert!(!Camera::new(&d).all_rays_rise());
+        // 30° up with a 50° field of view: the lowest row looks 5° up...
+        d.vertical_fov_deg = 50.0;
+        d.look_at = d.position + DVec3::new(0.0, 30f64.to_radians().sin(), -30f64.to_radians().cos());
+        let cam = Camera::new(&d);
+        assert!(cam.all_rays_rise());
+        for (i, j) in [(0, 99), (199, 99), (100, 99), (0, 0)] {
+            assert!(cam.direction(i, j, 1.0, 1.0).y > 0.0);
+        }
+        // ...and at 20° up, 5° below the horizon: some ray descends.
+        d.look_at = d.position + DVec3::new(0.0, 20f64.to_radians().sin(), -20f64.to_radians().cos());
+        let cam = Camera::new(&d);
+        assert!(!cam.all_rays_rise());
+        assert!(cam.direction(100, 99, 1.0, 1.0).y < 0.0);
     }
 
     #[test]

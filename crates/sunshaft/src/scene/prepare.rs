@@ -112,12 +112,13 @@ impl Scene {
             )));
         }
 
+        let camera = Camera::new(cam);
         let settings = BeamSettings {
             sun_direction: desc.sun.direction,
             irradiance: desc.sun.irradiance,
             ior: w.ior,
             model: w.model,
-            floor_depth: w.floor_depth,
+            floor: view_floor(&camera, cutoff, w.floor_depth),
             s_cutoff: cutoff,
         };
         let clock = std::time::Instant::now();
@@ -139,7 +140,7 @@ impl Scene {
         Ok(Scene {
             camera_inside,
             views,
-            camera: Camera::new(cam),
+            camera,
             method: SideMethod::new(desc.render.intersection, desc.render.max_iterations),
             medium,
             beams: built.beams,
@@ -169,6 +170,19 @@ impl Scene {
         }
         Ray { origin, dir, r_min: self.camera.near, r_max: r_max.max(self.camera.near) }
     }
+}
+
+/// The lowest height a view ray reaches (or none): the floor, the camera's own height when
+/// every view ray rises (the production frame's camera looks up: its beams then end 12 m
+/// down instead of at the attenuation cut-off, which in the thesis model's clear blue is
+/// 4 km away), else `cutoff` below the camera. Beams end once all of them is below it
+/// (`beam::build`): nothing there can be seen, so the image is the same, and the BVH holds
+/// fewer boxes. Lowered by 10⁻⁶ of its size, far more than the rounding of the beams' ends.
+fn view_floor(camera: &Camera, cutoff: f64, floor_depth: Option<f64>) -> Option<f64> {
+    let reach = cutoff.max(camera.near);
+    let seen = if camera.all_rays_rise() { camera.position.y } else { camera.position.y - reach };
+    let low = floor_depth.map_or(seen, |d| seen.max(-d));
+    low.is_finite().then(|| low - 1e-6 * (1.0 + low.abs()))
 }
 
 /// The camera must be in the water: below the surface triangle above it, or, outside the
