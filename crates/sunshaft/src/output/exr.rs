@@ -7,7 +7,10 @@ use std::fs::File;
 use std::io::BufReader;
 use std::path::Path;
 
-use exr::prelude::{Encoding, Image as ExrImage, ReadChannels, ReadLayers, SpecificChannels, Vec2, WritableImage};
+use exr::prelude::{
+    Blocks, Compression, Encoding, Image as ExrImage, LineOrder, ReadChannels, ReadLayers, SpecificChannels, Vec2,
+    WritableImage,
+};
 
 use super::Image;
 use super::atomic::write_atomic;
@@ -15,8 +18,11 @@ use crate::{Error, Result};
 
 /// Writes `image` as an OpenEXR scanline file with channels R, G, B, A as 32-bit float, linear,
 /// A = 0 everywhere (the god rays are additive light; SPEC.md says deep samples have A = 0 so
-/// that flattening the deep image gives the flat one). Lossless ZIP compression (16 scanlines
-/// per block). Written with [`write_atomic`], so a failure never leaves a partial file.
+/// that flattening the deep image gives the flat one). Lossless PIZ compression (scanlines,
+/// 32 per block): on the production frame's 1920×1080 it writes 19.5 MB in 0.30 s where ZIP
+/// (16 lines) writes 23.7 MB in 0.42 s on 2 cores (BENCHMARKS.md); every OpenEXR reader
+/// (Nuke, oiiotool, exrheader) reads it. Written with [`write_atomic`], so a failure never
+/// leaves a partial file.
 pub fn write_exr(path: &Path, image: &Image) -> Result<()> {
     check_size(path, image)?;
     let pixels = &image.pixels;
@@ -25,7 +31,9 @@ pub fn write_exr(path: &Path, image: &Image) -> Result<()> {
         let [r, g, b] = pixels.get(pos.y() * width + pos.x()).copied().unwrap_or([0.0; 3]);
         (r, g, b, 0.0_f32)
     });
-    let exr_image = ExrImage::from_encoded_channels((image.width, image.height), Encoding::SMALL_LOSSLESS, channels);
+    let encoding =
+        Encoding { compression: Compression::PIZ, blocks: Blocks::ScanLines, line_order: LineOrder::Increasing };
+    let exr_image = ExrImage::from_encoded_channels((image.width, image.height), encoding, channels);
     write_atomic(path, |w| exr_image.write().to_buffered(w).map_err(|e| exr_error(path, e)))
 }
 
@@ -129,16 +137,15 @@ mod tests {
     }
 
     #[test]
-    fn header_is_float_rgba_zip_scanlines() {
+    fn header_is_float_rgba_piz_scanlines() {
         use exr::meta::attribute::SampleType;
         use exr::meta::{BlockDescription, MetaData};
-        use exr::prelude::Compression;
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("meta.exr");
         write_exr(&path, &test_image()).unwrap();
         let meta = MetaData::read_from_file(&path, true).unwrap();
         let header = &meta.headers[0];
-        assert_eq!(header.compression, Compression::ZIP16);
+        assert_eq!(header.compression, Compression::PIZ);
         assert!(matches!(header.blocks, BlockDescription::ScanLines));
         assert!(!header.deep);
         let mut names: Vec<String> = header.channels.list.iter().map(|c| c.name.to_string()).collect();
