@@ -5,8 +5,9 @@
 //! the sun's refracted direction under a flat surface is vertical: there the beams are
 //! nearly vertical prisms and axis-aligned boxes fit them. Rays are sheared the same way
 //! (an affine map keeps the ray parameter r). Each beam is cut into segments along s, each
-//! bounded by the box of its two caustic triangles (which holds the segment: x(λ, s) is
-//! affine in s for fixed λ, and the shear is linear); the first is short enough that the
+//! bounded by the box of its two caustic triangles and by their ranges on the diagonals
+//! x' ± z' (which hold the segment: x(λ, s) is affine in s for fixed λ, and the shear is
+//! linear); the first is short enough that the
 //! beam's sideways spread within it stays under [`SPREAD_EDGES`] of its top edge, the next
 //! ones grow geometrically (`segment_cuts`), and there are at most [`MAX_SEGMENTS`]. Beams end at their cut-off s_max (floor or
 //! attenuation, see `scene::prepare`), which the brute force applies too, so both finders
@@ -27,8 +28,9 @@ use rayon::prelude::*;
 /// Sideways spread of a beam within one segment, in units of its longest top edge. Short
 /// segments mean fewer false candidates and more boxes: 0.25 and growth 1.15 cost 12% less
 /// render time than 1 and 1.25 on the production frame, for 0.5 s more build time and
-/// 90 MB (BENCHMARKS.md).
-pub const SPREAD_EDGES: f64 = 0.25;
+/// 90 MB; with the diagonal slabs, 0.4 renders as fast as 0.25 and builds in 0.17 s
+/// instead of 0.25 s (BENCHMARKS.md).
+pub const SPREAD_EDGES: f64 = 0.4;
 /// Most segments per beam.
 pub const MAX_SEGMENTS: usize = 64;
 /// Each segment is this much longer than the one above it.
@@ -73,6 +75,12 @@ impl Aabb {
 #[derive(Debug, Clone, Copy)]
 struct Prim {
     bounds: Aabb,
+    /// The segment's range on the diagonal axes x' + z' and x' − z' (rounded outward and
+    /// padded as the box): with the box, an octagon around it in x'z'. The ocean's triangles
+    /// are half grid cells, which fill half their box; the diagonal cuts off the other half
+    /// (a fifth fewer false candidates on the production frame, BENCHMARKS.md).
+    diag_lo: [f32; 2],
+    diag_hi: [f32; 2],
     beam: u32,
     /// The segment's range of s, rounded outward.
     s0: f32,
@@ -141,14 +149,26 @@ impl Bvh {
                     let (s0, s1) = (cuts[k], cuts[k + 1]);
                     let mut lo = DVec3::splat(f64::INFINITY);
                     let mut hi = DVec3::splat(f64::NEG_INFINITY);
+                    let (mut d_lo, mut d_hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
                     for s in [s0, s1] {
                         for v in b.caustic_triangle(s) {
                             let v = shear_point(v, shear);
                             lo = lo.min(v);
                             hi = hi.max(v);
+                            for (k, d) in [v.x + v.z, v.x - v.z].into_iter().enumerate() {
+                                (d_lo[k], d_hi[k]) = (d_lo[k].min(d), d_hi[k].max(d));
+                            }
                         }
                     }
-                    Prim { bounds: Aabb::from_f64(lo, hi), beam: i as u32, s0: round_down(s0), s1: round_up(s1) }
+                    let pad = |k: usize| 1e-5 * (1.0 + d_lo[k].abs().max(d_hi[k].abs()));
+                    Prim {
+                        bounds: Aabb::from_f64(lo, hi),
+                        diag_lo: [0, 1].map(|k| round_down(d_lo[k] - pad(k))),
+                        diag_hi: [0, 1].map(|k| round_up(d_hi[k] + pad(k))),
+                        beam: i as u32,
+                        s0: round_down(s0),
+                        s1: round_up(s1),
+                    }
                 })
             })
             .collect();
@@ -175,7 +195,9 @@ impl Bvh {
         }
         // The sheared ray: X'(r) = S C + r S w, the same r.
         let o = shear_point(ray.origin, self.shear).as_vec3a();
-        let inv = Vec3::ONE / shear_point(ray.dir, self.shear).as_vec3a();
+        let dir = shear_point(ray.dir, self.shear).as_vec3a();
+        let inv = Vec3::ONE / dir;
+        let diag = Diag::new(o, dir);
         // f32 rounding of the ray: pad the range a little (boxes are already conservative).
         let (t0, t1) = ray_range(ray);
         let (ox, oy, oz) = (Vec4::splat(o.x), Vec4::splat(o.y), Vec4::splat(o.z));
@@ -195,7 +217,7 @@ impl Bvh {
         };
         self.walk(node_test, |first, count| {
             for p in &self.prims[first..first + count] {
-                if slab(&p.bounds, o, inv, t0.x, t1.x) {
+                if slab(p, o, inv, &diag, t0.x, t1.x) {
                     hit(p.beam, p.s0, p.s1);
                 }
             }
@@ -315,16 +337,53 @@ fn round_up(v: f64) -> f32 {
     if (f as f64) < v { f.next_up() } else { f }
 }
 
-/// Ray/box slab test on [t0, t1], in SIMD lanes (glam's Vec3A). A NaN from 0·∞ (a ray
-/// exactly in a face plane, parallel to it) may count as a miss: such a ray is outside the
-/// unpadded box, which holds the geometry, so the test stays conservative.
+/// A sheared ray on the diagonal axes x' + z' and x' − z' of [`Prim::diag_lo`]: its origin
+/// and inverse direction there (from the f32 ray, as every box test takes it).
+#[derive(Debug, Clone, Copy)]
+struct Diag {
+    o: [f32; 2],
+    inv: [f32; 2],
+}
+
+impl Diag {
+    #[inline(always)]
+    fn new(o: Vec3, dir: Vec3) -> Diag {
+        Diag { o: [o.x + o.z, o.x - o.z], inv: [1.0 / (dir.x + dir.z), 1.0 / (dir.x - dir.z)] }
+    }
+}
+
+/// SSE's `minps` on one lane: `b` where either is NaN.
+#[inline(always)]
+fn min_ps(a: f32, b: f32) -> f32 {
+    if a < b { a } else { b }
+}
+
+/// SSE's `maxps` on one lane: `b` where either is NaN.
+#[inline(always)]
+fn max_ps(a: f32, b: f32) -> f32 {
+    if a > b { a } else { b }
+}
+
+/// Ray/segment slab test on [t0, t1]: the box in SIMD lanes (glam's Vec3A), then the two
+/// diagonal slabs, in the operations of the SIMD tests ([`packets`]), so that every query
+/// gives every ray the same hits. A NaN from 0·∞ (a ray exactly in a face plane, parallel
+/// to it) may count as a miss on a box face: such a ray is outside the unpadded box, which
+/// holds the geometry, so the test stays conservative; on a diagonal it drops that slab's
+/// bound (`max_ps(NaN, near) = near`).
 #[inline]
-fn slab(b: &Aabb, o: Vec3, inv: Vec3, t0: f32, t1: f32) -> bool {
+fn slab(p: &Prim, o: Vec3, inv: Vec3, diag: &Diag, t0: f32, t1: f32) -> bool {
+    let b = &p.bounds;
     let a = (b.lo - o) * inv;
     let c = (b.hi - o) * inv;
     let near = a.min(c).max(Vec3::splat(t0));
     let far = a.max(c).min(Vec3::splat(t1));
-    near.max_element() <= far.min_element()
+    let (mut near, mut far) = (near.max_element(), far.min_element());
+    for k in 0..2 {
+        let (a, c) = ((p.diag_lo[k] - diag.o[k]) * diag.inv[k], (p.diag_hi[k] - diag.o[k]) * diag.inv[k]);
+        near = max_ps(min_ps(a, c), near);
+        far = min_ps(max_ps(a, c), far);
+    }
+    near <= far
 }
 
 /// The binary hierarchy over `prims` (reordered into leaf order), root first: recursive
@@ -448,15 +507,16 @@ mod tests {
             let ray = Ray { origin, dir, r_min: 0.0, r_max: 60.0 };
             let mut got = Vec::new();
             bvh.traverse(&ray, |beam, s0, s1| got.push((beam, s0.to_bits(), s1.to_bits())));
-            let (o, inv, t0, t1) = {
+            let (o, dir, t0, t1) = {
                 let o = shear_point(ray.origin, bvh.shear).as_vec3a();
-                let inv = Vec3::ONE / shear_point(ray.dir, bvh.shear).as_vec3a();
-                (o, inv, (ray.r_min as f32) * 0.999 - 1e-3, (ray.r_max as f32) * 1.001 + 1e-3)
+                let dir = shear_point(ray.dir, bvh.shear).as_vec3a();
+                (o, dir, (ray.r_min as f32) * 0.999 - 1e-3, (ray.r_max as f32) * 1.001 + 1e-3)
             };
+            let (inv, diag) = (Vec3::ONE / dir, Diag::new(o, dir));
             let mut want: Vec<_> = bvh
                 .prims
                 .iter()
-                .filter(|p| slab(&p.bounds, o, inv, t0, t1))
+                .filter(|p| slab(p, o, inv, &diag, t0, t1))
                 .map(|p| (p.beam, p.s0.to_bits(), p.s1.to_bits()))
                 .collect();
             got.sort_unstable();
@@ -465,5 +525,36 @@ mod tests {
             found_some += !got.is_empty() as usize;
         }
         assert!(found_some > 50, "only {found_some} rays met a box");
+    }
+
+    /// Every point of a beam segment, x(λ, s) = Σ λ_i (P_i + s t_i) for λ in the triangle and
+    /// s in the segment's range, lies in its box and in its diagonal slabs (sheared frame).
+    #[test]
+    fn segment_bounds_hold_the_segment() {
+        let beams = beams();
+        let bvh = Bvh::build(&beams, DVec3::new(0.15, -1.0, 0.05).normalize());
+        let mut tight = 0;
+        for p in &bvh.prims {
+            let b = &beams[p.beam as usize];
+            let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+            for k in 0..=8 {
+                let s = p.s0 as f64 + (p.s1 - p.s0) as f64 * k as f64 / 8.0;
+                for (i, j) in (0..=6).flat_map(|i| (0..=6 - i).map(move |j| (i, j))) {
+                    let l = [i as f64 / 6.0, j as f64 / 6.0, (6 - i - j) as f64 / 6.0];
+                    let x: DVec3 = (0..3).map(|v| l[v] * (b.p[v] + s.min(b.s_max) * b.t[v])).sum();
+                    let x = shear_point(x, bvh.shear);
+                    let f = x.as_vec3a();
+                    assert!(f.cmpge(p.bounds.lo).all() && f.cmple(p.bounds.hi).all(), "{f} outside the box");
+                    for (k, d) in [x.x + x.z, x.x - x.z].into_iter().enumerate() {
+                        assert!(d >= p.diag_lo[k] as f64 && d <= p.diag_hi[k] as f64, "diagonal {k}: {d}");
+                        (lo[k], hi[k]) = (lo[k].min(d), hi[k].max(d));
+                    }
+                }
+            }
+            // The slabs are the segment's own range, padded: not merely some bound.
+            tight +=
+                (0..2).all(|k| p.diag_hi[k] as f64 - hi[k] < 1e-3 && lo[k] - (p.diag_lo[k] as f64) < 1e-3) as usize;
+        }
+        assert!(tight == bvh.prims.len(), "{tight} of {} tight", bvh.prims.len());
     }
 }

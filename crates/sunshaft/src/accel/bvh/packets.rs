@@ -3,7 +3,7 @@
 //! rays may meet ([`Bvh::frustum`]), and a packet of rays against such a list
 //! ([`Bvh::scan`]). Each ray gets exactly the hits that [`Bvh::traverse`] gives it.
 
-use super::{Aabb, Bvh, Node4, ray_range, shear_point};
+use super::{Aabb, Bvh, Diag, Node4, Prim, ray_range, shear_point};
 use crate::accel::{PACKET, PacketCandidate};
 use crate::beam::intersect::Ray;
 use glam::{BVec4A, Vec3A as Vec3, Vec4};
@@ -34,7 +34,7 @@ impl Bvh {
             |node| cone.test(node),
             |first, count| {
                 for p in &self.prims[first..first + count] {
-                    let rays_in = packet.test(&p.bounds);
+                    let rays_in = packet.test(p);
                     if rays_in != 0 {
                         hit(rays_in, p.beam, p.s0, p.s1);
                     }
@@ -100,7 +100,7 @@ impl Bvh {
             Packet4::new(self, &four, group.len())
         };
         let (lo, hi) = (four(0), if n > 4 { Some(four(1)) } else { None });
-        self.scan_with(prims, out, |b| lo.test(b) | hi.as_ref().map_or(0, |h| h.test(b)) << 4);
+        self.scan_with(prims, out, |p| lo.test(p) | hi.as_ref().map_or(0, |h| h.test(p)) << 4);
     }
 
     /// [`Bvh::scan`] with AVX2: the box test for eight rays in one register per quantity
@@ -120,10 +120,18 @@ impl Bvh {
                 q[k] = x;
             }
         }
+        let mut d = [[0.0f32; 8]; 2];
+        for k in 0..8 {
+            let diag = Diag::new(o, shear_point(rays[k.min(n - 1)].dir, self.shear).as_vec3a());
+            (d[0][k], d[1][k]) = (diag.inv[0], diag.inv[1]);
+        }
         let [ix, iy, iz, t0, t1] = q.map(|x| F8::from_array(x));
+        let [ip, im] = d.map(|x| F8::from_array(x));
         let (ox, oy, oz) = (F8::splat(o.x), F8::splat(o.y), F8::splat(o.z));
+        let (op, om) = (F8::splat(o.x + o.z), F8::splat(o.x - o.z));
         let active = (1u32 << n) - 1;
-        self.scan_with(prims, out, |b| {
+        self.scan_with(prims, out, |p| {
+            let b = &p.bounds;
             let axis = |lo: f32, hi: f32, o: F8, i: F8| {
                 let (a, c) = ((F8::splat(lo) - o) * i, (F8::splat(hi) - o) * i);
                 (a.min(c).max(t0), a.max(c).min(t1))
@@ -131,20 +139,25 @@ impl Bvh {
             let (nx, fx) = axis(b.lo.x, b.hi.x, ox, ix);
             let (ny, fy) = axis(b.lo.y, b.hi.y, oy, iy);
             let (nz, fz) = axis(b.lo.z, b.hi.z, oz, iz);
-            nx.max(ny).max(nz).le_bits(fx.min(fy).min(fz)) & active
+            let (mut near, mut far) = (nx.max(ny).max(nz), fx.min(fy).min(fz));
+            for (k, (o, i)) in [(op, ip), (om, im)].into_iter().enumerate() {
+                let (a, c) = ((F8::splat(p.diag_lo[k]) - o) * i, (F8::splat(p.diag_hi[k]) - o) * i);
+                (near, far) = (a.min(c).max(near), a.max(c).min(far));
+            }
+            near.le_bits(far) & active
         });
     }
 
     /// The loop of [`Bvh::scan`] with the box test `test` (the lanes, bits 0–7, whose ray
     /// passes through the box).
     #[inline(always)]
-    fn scan_with(&self, prims: &[u32], out: &mut Vec<PacketCandidate>, test: impl Fn(&Aabb) -> u32) {
+    fn scan_with(&self, prims: &[u32], out: &mut Vec<PacketCandidate>, test: impl Fn(&Prim) -> u32) {
         let (inf, ninf) = (Vec4::INFINITY, Vec4::NEG_INFINITY);
         let on = |bits: u32| BVec4A::new(bits & 1 != 0, bits & 2 != 0, bits & 4 != 0, bits & 8 != 0);
         let mut last = u32::MAX;
         for &k in prims {
             let p = &self.prims[k as usize];
-            let lanes = test(&p.bounds);
+            let lanes = test(p);
             if lanes == 0 {
                 continue;
             }
@@ -178,6 +191,8 @@ impl Bvh {
 struct Packet4 {
     /// Origin (x, y, z), inverse direction (x, y, z) and range (t0, t1), in lanes.
     lanes: [Vec4; 8],
+    /// Origin and inverse direction on the two diagonal axes ([`Diag`]), in lanes.
+    diag: [Vec4; 4],
     /// The lanes (bits) that hold rays.
     active: u32,
 }
@@ -190,6 +205,8 @@ impl Packet4 {
         let inv: [Vec3; 4] =
             std::array::from_fn(|k| Vec3::ONE / shear_point(rays[k.min(n - 1)].dir, bvh.shear).as_vec3a());
         let t: [(f32, f32); 4] = std::array::from_fn(|k| ray_range(&rays[k.min(n - 1)]));
+        let d: [Diag; 4] =
+            std::array::from_fn(|k| Diag::new(o, shear_point(rays[k.min(n - 1)].dir, bvh.shear).as_vec3a()));
         let lanes = |f: &dyn Fn(usize) -> f32| Vec4::new(f(0), f(1), f(2), f(3));
         Packet4 {
             lanes: [
@@ -202,6 +219,12 @@ impl Packet4 {
                 lanes(&|k| t[k].0),
                 lanes(&|k| t[k].1),
             ],
+            diag: [
+                Vec4::splat(d[0].o[0]),
+                Vec4::splat(d[0].o[1]),
+                Vec4::new(d[0].inv[0], d[1].inv[0], d[2].inv[0], d[3].inv[0]),
+                Vec4::new(d[0].inv[1], d[1].inv[1], d[2].inv[1], d[3].inv[1]),
+            ],
             active: (1u32 << n) - 1,
         }
     }
@@ -209,7 +232,8 @@ impl Packet4 {
     /// The rays (bits) that pass through `b`: the parent module's `slab` for each, the same
     /// operations, lane = ray (so the same answers).
     #[inline(always)]
-    fn test(&self, b: &Aabb) -> u32 {
+    fn test(&self, p: &Prim) -> u32 {
+        let b = &p.bounds;
         let [ox, oy, oz, ix, iy, iz, t0, t1] = self.lanes;
         let axis = |lo: f32, hi: f32, o: Vec4, i: Vec4| {
             let (a, c) = ((Vec4::splat(lo) - o) * i, (Vec4::splat(hi) - o) * i);
@@ -218,7 +242,13 @@ impl Packet4 {
         let (nx, fx) = axis(b.lo.x, b.hi.x, ox, ix);
         let (ny, fy) = axis(b.lo.y, b.hi.y, oy, iy);
         let (nz, fz) = axis(b.lo.z, b.hi.z, oz, iz);
-        nx.max(ny).max(nz).cmple(fx.min(fy).min(fz)).bitmask() & self.active
+        let (mut near, mut far) = (nx.max(ny).max(nz), fx.min(fy).min(fz));
+        let [op, om, ip, im] = self.diag;
+        for (k, (o, i)) in [(op, ip), (om, im)].into_iter().enumerate() {
+            let (a, c) = ((Vec4::splat(p.diag_lo[k]) - o) * i, (Vec4::splat(p.diag_hi[k]) - o) * i);
+            (near, far) = (a.min(c).max(near), a.max(c).min(far));
+        }
+        near.cmple(far).bitmask() & self.active
     }
 }
 
