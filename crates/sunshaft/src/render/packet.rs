@@ -164,17 +164,19 @@ macro_rules! kernel {
             for k in 0..3 {
                 let [a, b, c] = u[k];
                 let disc = (v(-4.0) * c).fma(a, b * b);
-                let q = v(-0.5) * (b + disc.max(zero).sqrt().copysign(b));
+                // The special cases of `poly::quadratic_pair` come out of the arithmetic, with
+                // no selects: disc < 0 (no real root) gives a NaN square root, hence NaN roots;
+                // q = 0 (a double root at 0) gives 0·∞ = NaN for both, which counts as the
+                // double root would (both at or below s_lo ≥ 0: the same sign, none in range);
+                // c = 0 gives x1 = a·0·∞ = NaN, and x0 is replaced by the linear root.
+                let q = v(-0.5) * (b + disc.sqrt().copysign(b));
                 let inv_qc = v(1.0) / (q * c);
                 let (x0, x1) = (q * q * inv_qc, a * c * inv_qc);
                 let linear = c.eq(zero);
                 // Only a beam whose vertex directions are parallel has c2 = 0: skip the division
                 // where no lane needs it.
-                let lin = if linear.bits() != 0 { -a / b } else { nan };
-                let no_real = disc.lt(zero);
-                let double_zero = q.eq(zero);
-                let p0 = linear.select(lin, no_real.select(nan, double_zero.select(zero, x0)));
-                let p1 = linear.select(nan, no_real.select(nan, double_zero.select(zero, x1)));
+                let p0 = if linear.bits() != 0 { linear.select(-a / b, x0) } else { x0 };
+                let p1 = x1;
                 let (below0, below1) = (p0.le(s_lo), p1.le(s_lo));
                 let by_roots = linear.pick(below0.same(b.gt(zero)), c.gt(zero).same(below0.same(below1)));
                 // The sign at s_lo from where the roots lie (the scalar path reads it off u(s_lo)
