@@ -186,11 +186,10 @@ macro_rules! kernel {
                 // f32, or 0) within ≈ 1e-15 relative of a root — as where u may vanish, in the
                 // scalar path too. Handing those over as well cost 4–5% (BENCHMARKS.md).
                 sign[k] = by_roots;
-                let keep = |x: F| (x.gt(s_lo) & x.lt(s_hi)).select(x, nan);
-                let (r0, r1) = (keep(p0), keep(p1));
-                let two = !(r0.is_nan() | r1.is_nan());
-                ra[k] = two.select(r0.min(r1), r0.is_nan().select(r1, r0));
-                rb[k] = two.select(r0.max(r1), nan);
+                let (in0, in1) = (p0.gt(s_lo) & p0.lt(s_hi), p1.gt(s_lo) & p1.lt(s_hi));
+                let two = in0 & in1;
+                ra[k] = two.select(p0.min(p1), in0.select(p0, in1.select(p1, nan)));
+                rb[k] = two.select(p0.max(p1), nan);
             }
             // Cuts within the sliver tolerance of each other: where the sweep is ill-conditioned
             // between them, the scalar path hands the beam over; next to a range end, always.
