@@ -161,6 +161,8 @@ macro_rules! kernel {
             // there are two, ra NaN if there are none).
             let mut sign = [slow; 3];
             let (mut ra, mut rb) = ([nan; 3], [nan; 3]);
+            // Which lanes have no root in range, and which two (ra, rb not NaN).
+            let (mut none, mut two) = ([slow; 3], [slow; 3]);
             for k in 0..3 {
                 let [a, b, c] = u[k];
                 let disc = (v(-4.0) * c).fma(a, b * b);
@@ -187,9 +189,9 @@ macro_rules! kernel {
                 // scalar path too. Handing those over as well cost 4–5% (BENCHMARKS.md).
                 sign[k] = by_roots;
                 let (in0, in1) = (p0.gt(s_lo) & p0.lt(s_hi), p1.gt(s_lo) & p1.lt(s_hi));
-                let two = in0 & in1;
-                ra[k] = two.select(p0.min(p1), in0.select(p0, in1.select(p1, nan)));
-                rb[k] = two.select(p0.max(p1), nan);
+                (none[k], two[k]) = (!(in0 | in1), in0 & in1);
+                ra[k] = two[k].select(p0.min(p1), in0.select(p0, in1.select(p1, nan)));
+                rb[k] = two[k].select(p0.max(p1), nan);
             }
             // Cuts within the sliver tolerance of each other: where the sweep is ill-conditioned
             // between them, the scalar path hands the beam over; next to a range end, always.
@@ -215,7 +217,7 @@ macro_rules! kernel {
             slow = slow | (s_hi - s_lo).le(eps);
             let roots = [ra[0], ra[1], ra[2], rb[0], rb[1], rb[2]];
             // rb is NaN in most lanes: the pairs with it only where some lane has two roots.
-            let count = if (!(rb[0].is_nan() & rb[1].is_nan() & rb[2].is_nan())).bits() != 0 { 6 } else { 3 };
+            let count = if (two[0] | two[1] | two[2]).bits() != 0 { 6 } else { 3 };
             for i in 0..count {
                 let x = roots[i];
                 slow = slow | (x - s_lo).le(eps) | (s_hi - x).le(eps);
@@ -234,7 +236,7 @@ macro_rules! kernel {
                 let mut gaps = [(inf, inf); 3];
                 for k in 0..3 {
                     let same = sign[k].same(tau);
-                    let (none, two) = (ra[k].is_nan(), !rb[k].is_nan());
+                    let (none, two) = (none[k], two[k]);
                     lo = lo.max(same.select(s_lo, none.select(inf, ra[k])));
                     hi = hi.min(same.select((none | two).select(s_hi, ra[k]), two.select(rb[k], s_hi)));
                     gaps[k] = ((same & two).select(ra[k], inf), (same & two).select(rb[k], inf));
