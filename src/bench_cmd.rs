@@ -117,25 +117,35 @@ pub fn run_bench(args: BenchArgs) -> Result<()> {
         }
     }
     if want("ratio") {
-        println!("\n## The thesis's method side by side: 8,192 triangles (64² grid), 320×180, model = thesis");
-        let base = |extra: &[&str]| {
-            let mut o = production("thesis", 320, 180);
-            o[0] = "surface.ocean.resolution=64".into();
-            o.extend(extra.iter().map(|s| s.to_string()));
-            o
-        };
-        let brute = run(&base(&["render.accel=none", "render.intersection=secant"]), args.threads)?;
-        let ours = run(&base(&["render.accel=bvh", "render.intersection=exact"]), args.threads)?;
-        println!("thesis method (accel = none, secant): {:.2} s", brute.render);
-        println!("sunshaft      (accel = bvh, exact):   {:.3} s (+ {:.3} s BVH build)", ours.render, ours.build.1);
-        println!("ratio: {:.0}×", brute.render / (ours.render + ours.build.1));
-        // Brute force costs O(pixels × triangles): scale to the production frame.
-        let scale = (1920.0 * 1080.0) / (320.0 * 180.0) * (131_072.0 / 8_192.0);
-        println!(
-            "brute force extrapolated to the production frame: {:.0} s ({:.1} h)",
-            brute.render * scale,
-            brute.render * scale / 3600.0
-        );
+        // The production view reduced to 320×180 on two coarser grids: the suggested 64²
+        // (8,192 triangles, beams four times wider than the production frame's, so five
+        // times fewer crossings per ray, which the brute force does not care about) and 128²
+        // (32,768 triangles, closer to the production frame's mix; its brute force takes
+        // about two and a half minutes).
+        for grid in [64usize, 128] {
+            let triangles = 2 * grid * grid;
+            println!(
+                "\n## The thesis's method side by side: {triangles} triangles ({grid}² grid), 320×180, model = thesis"
+            );
+            let base = |extra: &[&str]| {
+                let mut o = production("thesis", 320, 180);
+                o[0] = format!("surface.ocean.resolution={grid}");
+                o.extend(extra.iter().map(|s| s.to_string()));
+                o
+            };
+            let brute = run(&base(&["render.accel=none", "render.intersection=secant"]), args.threads)?;
+            let ours = run(&base(&["render.accel=bvh", "render.intersection=exact"]), args.threads)?;
+            println!("thesis method (accel = none, secant): {:.2} s", brute.render);
+            println!("sunshaft      (accel = bvh, exact):   {:.3} s (+ {:.3} s BVH build)", ours.render, ours.build.1);
+            println!("ratio: {:.0}×", brute.render / (ours.render + ours.build.1));
+            // Brute force costs O(pixels × triangles): scale to the production frame.
+            let scale = (1920.0 * 1080.0) / (320.0 * 180.0) * (131_072.0 / triangles as f64);
+            println!(
+                "brute force extrapolated to the production frame: {:.0} s ({:.1} h)",
+                brute.render * scale,
+                brute.render * scale / 3600.0
+            );
+        }
     }
     if want("scaling") {
         println!("\n## Scaling (physical, bvh, exact)");

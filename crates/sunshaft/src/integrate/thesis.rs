@@ -32,7 +32,7 @@ pub fn eq_3_6(r1: f64, r2: f64, s1: f64, s2: f64, l1: Rgb, l2: Rgb, b: Rgb) -> R
 
 /// [`series`] for four arguments at once (the same operations, lane by lane).
 #[inline(always)]
-fn series_lanes(k: [f64; 4], c: &[f64; 16]) -> [f64; 4] {
+fn series_lanes(k: [f64; 4], c: &[f64; SERIES_TERMS]) -> [f64; 4] {
     c.iter().rev().fold([0.0; 4], |acc, &cn| std::array::from_fn(|i| acc[i] * -k[i] + cn))
 }
 
@@ -48,20 +48,25 @@ pub fn g2(k: f64) -> f64 {
     if k.abs() < 0.5 { series(k, 2.0) } else { (-(-k).exp_m1() - k * (-k).exp()) / (k * k) }
 }
 
-/// Σ_{n<16} (−k)^n / (n! (n + shift)) by Horner's rule on precomputed coefficients (no
-/// division per term): |k| < 0.5 makes the tail < 1e-17.
+/// Σ_{n<10} (−k)^n / (n! (n + shift)) by Horner's rule on precomputed coefficients (no
+/// division per term): |k| < 0.5 makes the tail < 0.5¹⁰/(10!·11) < 3·10⁻¹¹ of the value
+/// (≥ 0.3), far below the f32 image's 6·10⁻⁸ and the attenuation's 3·10⁻⁷. (Sixteen terms,
+/// to 10⁻¹⁷, cost the packet kernel a tenth more time on the thesis model.)
 #[inline(always)]
 fn series(k: f64, shift: f64) -> f64 {
     let c = if shift == 1.0 { &SERIES_G1 } else { &SERIES_G2 };
     c.iter().rev().fold(0.0, |acc, &cn| acc * -k + cn)
 }
 
-/// 1/(n! (n + shift)) for n < 16.
-const fn series_coefficients(shift: f64) -> [f64; 16] {
-    let mut c = [0.0; 16];
+/// Terms of the series of [`g1`] and [`g2`].
+pub(crate) const SERIES_TERMS: usize = 10;
+
+/// 1/(n! (n + shift)) for n < [`SERIES_TERMS`].
+const fn series_coefficients(shift: f64) -> [f64; SERIES_TERMS] {
+    let mut c = [0.0; SERIES_TERMS];
     let mut factorial = 1.0;
     let mut n = 0;
-    while n < 16 {
+    while n < SERIES_TERMS {
         c[n] = 1.0 / (factorial * (n as f64 + shift));
         n += 1;
         factorial *= n as f64;
@@ -69,8 +74,8 @@ const fn series_coefficients(shift: f64) -> [f64; 16] {
     c
 }
 
-pub(crate) const SERIES_G1: [f64; 16] = series_coefficients(1.0);
-pub(crate) const SERIES_G2: [f64; 16] = series_coefficients(2.0);
+pub(crate) const SERIES_G1: [f64; SERIES_TERMS] = series_coefficients(1.0);
+pub(crate) const SERIES_G2: [f64; SERIES_TERMS] = series_coefficients(2.0);
 
 /// The thesis model on one stretch. Each preimage branch runs continuously from r1 = a to
 /// r2 = b (the count is constant on a stretch and branches never cross), so the branches at
@@ -141,6 +146,19 @@ mod tests {
         for k in [0.5f64 - 1e-12, -0.5 + 1e-12] {
             let k2 = k + 2e-12 * k.signum();
             assert!((g1(k) - g1(k2)).abs() < 1e-10 && (g2(k) - g2(k2)).abs() < 1e-10);
+        }
+    }
+
+    #[test]
+    fn series_match_the_closed_forms() {
+        // Where the closed forms are well conditioned (|k| ≥ 0.05), the truncated series
+        // agree with them to 10⁻¹⁰ relative, all the way to |k| = 0.5.
+        for i in 1..=20 {
+            for k in [0.025 * i as f64, -0.025 * i as f64] {
+                let (c1, c2) = (-(-k).exp_m1() / k, (-(-k).exp_m1() - k * (-k).exp()) / (k * k));
+                let (s1, s2) = (series(k, 1.0), series(k, 2.0));
+                assert!((s1 / c1 - 1.0).abs() < 1e-10 && (s2 / c2 - 1.0).abs() < 1e-10, "k = {k}: {s1} {c1} {s2} {c2}");
+            }
         }
     }
 }

@@ -435,7 +435,7 @@ macro_rules! kernel {
         #[inline]
         #[target_feature(enable = $feature)]
         fn thesis(beam: &Beam, medium: &Medium, [s0, s1, r0, r1]: [F; 4]) -> ([[f64; N]; 3], M) {
-            use crate::integrate::thesis::{SERIES_G1, SERIES_G2};
+            use crate::integrate::thesis::{SERIES_G1, SERIES_G2, SERIES_TERMS};
             let v = F::splat;
             // In increasing r.
             let forward = r0.le(r1);
@@ -453,7 +453,7 @@ macro_rules! kernel {
             let (e, b) = ([e.x, e.y, e.z], [b.x, b.y, b.z]);
             let k = each3!(|c| v(b[c]) * m);
             let small = k[0].abs().lt(v(0.5)) & k[1].abs().lt(v(0.5)) & k[2].abs().lt(v(0.5));
-            let series = |k: F, c: &[f64; 16]| c.iter().rev().fold(v(0.0), |acc, &cn| acc.fma(-k, v(cn)));
+            let series = |k: F, c: &[f64; SERIES_TERMS]| c.iter().rev().fold(v(0.0), |acc, &cn| acc.fma(-k, v(cn)));
             // The attenuation to the entry, e^{−b(r1+s1)}, in f32 lanes (exp_rgb).
             let arg = |c: usize| -v(b[c]) * (ra + sa);
             let (a01, a22) =
