@@ -50,8 +50,10 @@ pub const PACKET: usize = 8;
 
 /// The longest tile list that packets scan ([`Accel::begin_tile`]): a packet's own walk
 /// meets ≈ 300 boxes on the production frame, where a 16×16 tile's list holds ≈ 1,000 at
-/// 640×360 (scanning it: −4% against the walk) and far more on small images.
-pub const MAX_TILE_LIST: usize = 1536;
+/// 640×360 (scanning it: −4% against the walk) and far more on small images. Since the
+/// packets scan their 8×8 block's narrower list ([`Accel::begin_block`]), 4,096 (from 1,536)
+/// renders 320×180 6% faster and 960×540 as fast.
+pub const MAX_TILE_LIST: usize = 4096;
 
 /// Per-thread query state: the beams found so far for the current ray (or rays).
 #[derive(Debug, Default)]
@@ -65,6 +67,9 @@ pub struct Query {
     /// The segment boxes that the rays of the current tile may meet ([`Accel::begin_tile`]).
     tile: Vec<u32>,
     in_tile: bool,
+    /// The boxes of `tile` that the rays of the current block may meet ([`Accel::begin_block`]).
+    block: Vec<u32>,
+    in_block: bool,
 }
 
 impl Query {
@@ -147,6 +152,26 @@ impl Accel {
     /// Ends [`Accel::begin_tile`]: packets walk the hierarchy again.
     pub fn end_tile(&self, q: &mut Query) {
         q.in_tile = false;
+        q.in_block = false;
+    }
+
+    /// Within a tile's list ([`Accel::begin_tile`]), narrows it to the boxes that some of
+    /// `rays` (a block of the tile's rays) may meet, in the same order (by beam), for the
+    /// packets among `rays`: each then scans a third of the boxes (the same candidates).
+    /// Nothing changes where the tile has no list.
+    pub fn begin_block(&self, rays: &[Ray], q: &mut Query) {
+        q.in_block = match self {
+            Accel::Bvh(bvh) if q.in_tile => {
+                bvh.narrow(&q.tile, rays, &mut q.block);
+                true
+            }
+            _ => false,
+        };
+    }
+
+    /// Ends [`Accel::begin_block`]: packets scan the tile's list again.
+    pub fn end_block(&self, q: &mut Query) {
+        q.in_block = false;
     }
 
     /// The beams that `rays` (1 to [`PACKET`], from one origin) may cross, without
@@ -170,6 +195,7 @@ impl Accel {
                 let (s_lo, s_hi) = ([lo0, lo1], [hi0, hi1]);
                 q.hits4.extend((0..*count as u32).map(|beam| PacketCandidate { beam, lanes, s_lo, s_hi }))
             }
+            Accel::Bvh(bvh) if q.in_block => bvh.scan(&q.block, &rays[..n], &mut q.hits4),
             Accel::Bvh(bvh) if q.in_tile => bvh.scan(&q.tile, &rays[..n], &mut q.hits4),
             Accel::Bvh(bvh) => {
                 let id = q.next_id(bvh.beam_count());

@@ -30,6 +30,10 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 /// Tile side in pixels.
 pub const TILE: usize = 16;
 
+/// Side in pixels of the blocks within a tile whose packets scan a narrower list
+/// ([`crate::accel::Accel::begin_block`]): a multiple of the packets' 4×2.
+pub const BLOCK: usize = 8;
+
 /// Per-thread state: no allocation per ray.
 #[derive(Debug, Default)]
 pub struct Tracer {
@@ -39,8 +43,9 @@ pub struct Tracer {
     /// the current ray.
     swept: Vec<(Sweep, Edges, std::ops::Range<usize>)>,
     pieces: Vec<Piece>,
-    /// The rays of the current tile.
+    /// The rays of the current tile, and of the current block in it.
     tile_rays: Vec<Ray>,
+    block_rays: Vec<Ray>,
     /// What the rays traced so far cost (for the benchmarks).
     pub totals: RayTotals,
 }
@@ -360,9 +365,9 @@ fn render_tile(
         }
         return;
     }
-    // Per sample: the tile's segment list (`Accel::begin_tile`), then packets of 2×2 pixels
-    // (four lanes) or two of them side by side (eight), one ray each (fewer at the tile's
-    // edges).
+    // Per sample: the tile's segment list (`Accel::begin_tile`), then per 8×8 block a
+    // narrower one (`Accel::begin_block`), then packets of 2×2 pixels (four lanes) or two of
+    // them side by side (eight), one ray each (fewer at the tile's edges).
     let width = packet_width(scene);
     let (bw, bh) = if width == 8 { (4, 2) } else { (2, 2) };
     let tw = x1 - x0;
@@ -378,30 +383,46 @@ fn render_tile(
             }
         }
         scene.accel.begin_tile(&rays, &mut tracer.query);
-        for j in (y0..y1).step_by(bh) {
-            for i in (x0..x1).step_by(bw) {
-                // Lanes in fours: each 2×2 block (left, then right) in reading order.
-                let mut at = [(i, j); PACKET];
-                let mut n = 0;
-                for (a, b) in [(0, 0), (1, 0), (0, 1), (1, 1), (2, 0), (3, 0), (2, 1), (3, 1)].into_iter().take(bw * bh)
-                {
-                    if i + a < x1 && j + b < y1 {
-                        at[n] = (i + a, j + b);
-                        n += 1;
+        let mut block_rays = std::mem::take(&mut tracer.block_rays);
+        for by in (y0..y1).step_by(BLOCK) {
+            for bx in (x0..x1).step_by(BLOCK) {
+                // The block's own list, then its packets.
+                let (bx1, by1) = ((bx + BLOCK).min(x1), (by + BLOCK).min(y1));
+                block_rays.clear();
+                for j in by..by1 {
+                    block_rays.extend_from_slice(&rays[index((bx, j))..index((bx, j)) + (bx1 - bx)]);
+                }
+                scene.accel.begin_block(&block_rays, &mut tracer.query);
+                for j in (by..by1).step_by(bh) {
+                    for i in (bx..bx1).step_by(bw) {
+                        // Lanes in fours: each 2×2 block (left, then right) in reading order.
+                        let mut at = [(i, j); PACKET];
+                        let mut n = 0;
+                        for (a, b) in
+                            [(0, 0), (1, 0), (0, 1), (1, 1), (2, 0), (3, 0), (2, 1), (3, 1)].into_iter().take(bw * bh)
+                        {
+                            if i + a < bx1 && j + b < by1 {
+                                at[n] = (i + a, j + b);
+                                n += 1;
+                            }
+                        }
+                        let mut packet = [rays[index(at[0])]; PACKET];
+                        for k in 1..n {
+                            packet[k] = rays[index(at[k])];
+                        }
+                        let mut sample = [Rgb::ZERO; PACKET];
+                        let stats =
+                            tracer.trace_packet(scene, &packet[..n], width, |lane, _, c| sample[lane] += c.value);
+                        for k in 0..n {
+                            px[index(at[k])] += sample[k];
+                            tracer.totals.add(&RayTotals::ray(&stats[k]));
+                        }
                     }
                 }
-                let mut packet = [rays[index(at[0])]; PACKET];
-                for k in 1..n {
-                    packet[k] = rays[index(at[k])];
-                }
-                let mut sample = [Rgb::ZERO; PACKET];
-                let stats = tracer.trace_packet(scene, &packet[..n], width, |lane, _, c| sample[lane] += c.value);
-                for k in 0..n {
-                    px[index(at[k])] += sample[k];
-                    tracer.totals.add(&RayTotals::ray(&stats[k]));
-                }
+                scene.accel.end_block(&mut tracer.query);
             }
         }
+        tracer.block_rays = block_rays;
         scene.accel.end_tile(&mut tracer.query);
         tracer.tile_rays = rays;
     }

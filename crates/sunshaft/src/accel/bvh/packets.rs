@@ -71,6 +71,18 @@ impl Bvh {
         true
     }
 
+    /// The boxes of `list` (a [`Bvh::frustum`] list) that some of `rays` (from its origin)
+    /// may pass through, in the list's order, into `out`: the list for a block of the tile
+    /// (the cone test of [`Bvh::frustum`], so still a superset of every ray's hits).
+    pub fn narrow(&self, list: &[u32], rays: &[Ray], out: &mut Vec<u32>) {
+        out.clear();
+        if rays.is_empty() {
+            return;
+        }
+        let cone = Cone::new(self, rays.iter());
+        out.extend(list.iter().copied().filter(|&k| cone.test_box(&self.prims[k as usize].bounds)));
+    }
+
     /// Sorts a [`Bvh::frustum`] list by beam, as [`Bvh::scan`] needs it.
     pub fn sort_by_beam(&self, list: &mut [u32]) {
         list.sort_unstable_by_key(|&k| self.prims[k as usize].beam);
