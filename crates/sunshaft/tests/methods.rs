@@ -255,12 +255,14 @@ fn tile_lists_give_the_same_candidates() {
     use sunshaft::accel::{PacketCandidate, Query};
     let scene = wavy_scene(&[]);
     let (mut walk, mut listed, mut single) = (Query::default(), Query::default(), Query::default());
+    let mut blocked = Query::default();
     let mut packets = 0;
     for (x0, y0) in [(0, 0), (16, 8), (40, 20)] {
         let (x1, y1) = ((x0 + 8).min(48), (y0 + 7).min(27));
         let at = |i: usize, j: usize| scene.ray(scene.camera.direction(i, j, 0.5, 0.5));
         let tile: Vec<_> = (y0..y1).flat_map(|j| (x0..x1).map(move |i| (i, j))).map(|(i, j)| at(i, j)).collect();
         scene.accel.begin_tile(&tile, &mut listed);
+        scene.accel.begin_tile(&tile, &mut blocked);
         for j in (y0..y1).step_by(2) {
             for i in (x0..x1).step_by(4) {
                 // Eight lanes: two 2×2 blocks side by side (as the renderer's), fewer where
@@ -276,6 +278,12 @@ fn tile_lists_give_the_same_candidates() {
                 let a = sorted(scene.accel.candidates_packet(&rays[..n], &mut walk));
                 let b = sorted(scene.accel.candidates_packet(&rays[..n], &mut listed));
                 assert_eq!(a, b, "tile at ({x0}, {y0}), packet at ({i}, {j})");
+                // The tile's list narrowed to a block: the packet's rows of the tile.
+                let rows: Vec<_> = (j..(j + 2).min(y1)).flat_map(|b| (x0..x1).map(move |a| at(a, b))).collect();
+                scene.accel.begin_block(&rows, &mut blocked);
+                let c = sorted(scene.accel.candidates_packet(&rays[..n], &mut blocked));
+                scene.accel.end_block(&mut blocked);
+                assert_eq!(a, c, "block: tile at ({x0}, {y0}), packet at ({i}, {j})");
                 for (lane, ray) in rays.iter().enumerate().take(n) {
                     let mut one: Vec<_> = scene.accel.candidates(ray, &mut single).to_vec();
                     one.sort_by_key(|c| c.beam);
@@ -294,6 +302,7 @@ fn tile_lists_give_the_same_candidates() {
             }
         }
         scene.accel.end_tile(&mut listed);
+        scene.accel.end_tile(&mut blocked);
     }
     assert!(packets > 10, "{packets} packets");
 }
