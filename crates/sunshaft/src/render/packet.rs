@@ -335,12 +335,14 @@ macro_rules! kernel {
                 inv = each3!(|i| v(1.0) / quad(&g, nodes[i]));
                 r = each3!(|i| r_at(nodes[i], inv[i]));
             }
-            let mut piece = active & inside & overlaps & !slow & sa.lt(sb);
+            let piece = active & inside & overlaps & !slow & sa.lt(sb);
             let mut value = [[0.0; N]; 3];
+            // Lanes whose piece Simpson's rule does not settle (→ the scalar path).
+            let mut rejected = 0;
             if physical && piece.bits() != 0 {
                 // physical_piece: Simpson's rule on the nodes, checked against the trapezoid rule.
-                // weight_and_path, lane = ray: λ and r in f64, the weight in f32 with nodes a and m
-                // in one register of eight lanes, node b (twice) in another.
+                // weight_and_path, lane = ray: λ in f64, the weight in f32 with nodes a and m
+                // in one register of twice the lanes, node b (twice) in another.
                 let l = each3!(|i| each3!(|k| quad(&u[k], nodes[i]) * inv[i]));
                 let tf = each3!(|i| each3!(|c| H::splat(beam.t[i][c] as f32)));
                 let k = PhaseConsts::new(medium.phase_g).k;
@@ -354,51 +356,59 @@ macro_rules! kernel {
                     let dw = d[2].fma(w[2], d[1].fma(w[1], d[0] * w[0]));
                     let q = dl / (k[0] * dl + k[1] * dw);
                     let inv_abs = H::from_halves(inv[i].abs(), inv[j].abs());
-                    (((((k[2] * inv_abs) * dl) * q) * q.sqrt()).halves(), dl.halves())
+                    ((((k[2] * inv_abs) * dl) * q) * q.sqrt(), dl)
                 };
-                let ((wa, wm), (dla, dlm)) = weight_at(0, 1);
-                let ((wb, _), (dlb, _)) = weight_at(2, 2);
-                let weight = [wa, wm, wb];
-                let path = [sa.fma(dla, r[0]), mid.fma(dlm, r[1]), sb.fma(dlb, r[2])];
+                let (w_am, dl_am) = weight_at(0, 1);
+                let (w_bb, dl_bb) = weight_at(2, 2);
+                // The light's path r + s|d| in f32 (its relative rounding, as the scalar path's
+                // rounding of the exponent to f32: 6·10⁻⁸).
+                let path_am = H::from_halves(sa, mid).fma(dl_am, H::from_halves(r[0], r[1]));
+                let path_bb = H::from_halves(sb, sb).fma(dl_bb, H::from_halves(r[2], r[2]));
                 let (amplitude, sigma) = (medium.sigma_s * beam.flux, medium.sigma_t);
-                let (amp, sig) = ([amplitude.x, amplitude.y, amplitude.z], [sigma.x, sigma.y, sigma.z]);
-                // The attenuations (integrand_at_nodes: the exponent in f64, then f32 lanes): nodes
-                // a and m of each channel in one register, node b of two channels in another.
-                let arg = |c: usize, i: usize| -v(sig[c]) * path[i];
-                let att = each3!(|c| H::from_halves(arg(c, 0), arg(c, 1)).exp().halves());
-                let (b01, b22) = (
-                    H::from_halves(arg(0, 2), arg(1, 2)).exp().halves(),
-                    H::from_halves(arg(2, 2), arg(2, 2)).exp().halves(),
-                );
-                let att_b = [b01.0, b01.1, b22.0];
+                // Channels 0 and 1 side by side (low and high half) at each node, channel 2
+                // at nodes a and m, then b: five exponentials, each half lane = ray.
+                let pair = |a: f64, b: f64| H::from_halves(F::splat(a), F::splat(b));
+                let (sig01, sig2) = (pair(-sigma.x, -sigma.y), H::splat(-sigma.z as f32));
+                let (amp01, amp2) = (pair(amplitude.x, amplitude.y), H::splat(amplitude.z as f32));
+                let (w_aa, w_mm) = (w_am.low_both(), w_am.high_both());
+                let fa = (amp01 * w_aa) * (path_am.low_both() * sig01).exp();
+                let fm = (amp01 * w_mm) * (path_am.high_both() * sig01).exp();
+                let fb = (amp01 * w_bb) * (path_bb * sig01).exp();
+                // Channel 2: [a | m] and [b | b].
+                let f2 = (amp2 * w_am) * (path_am * sig2).exp();
+                let f2b = (amp2 * w_bb) * (path_bb * sig2).exp();
                 let len = sb - sa;
-                let mut accept = piece;
-                for c in 0..3 {
-                    let f = |i: usize, e: F| (v(amp[c]) * weight[i]) * e;
-                    let (fa, fm, fb) = (f(0, att[c].0), f(1, att[c].1), f(2, att_b[c]));
-                    let simpson = (v(4.0).fma(fm, fa) + fb) * (len / v(6.0));
-                    let trapezoid = (fa + fb) * (v(0.5) * len);
-                    accept = accept
-                        & (simpson - trapezoid).abs().le(v(SIMPSON_ACCEPT) * simpson.abs())
-                        & simpson.is_finite();
-                    value[c] = simpson.to_array();
-                }
-                slow = slow | piece & !accept;
-                piece = piece & accept;
+                let (sixth, half) =
+                    (H::from_halves(len / v(6.0), len / v(6.0)), H::from_halves(v(0.5) * len, v(0.5) * len));
+                let four = H::splat(4.0);
+                let (ends01, ends2) = (fa + fb, f2 + f2b);
+                let simpson01 = four.fma(fm, ends01) * sixth;
+                let simpson2 = four.fma(f2.swap_halves(), ends2) * sixth;
+                let accepted = |simpson: H, trapezoid: H| {
+                    let s = simpson.abs();
+                    (simpson - trapezoid).abs().le_bits(H::splat(SIMPSON_ACCEPT as f32) * s)
+                        & s.le_bits(H::splat(f32::MAX))
+                };
+                let (ok01, ok2) = (accepted(simpson01, ends01 * half), accepted(simpson2, ends2 * half));
+                let accept = ok01 & (ok01 >> N) & ok2 & ((1u32 << N) - 1);
+                let ((v0, v1), (v2, _)) = (simpson01.halves(), simpson2.halves());
+                value = [v0.to_array(), v1.to_array(), v2.to_array()];
+                rejected = piece.bits() & !accept;
             }
+            let pieces = piece.bits() & !rejected;
             let valued = if physical {
-                piece.bits()
-            } else if piece.bits() != 0 {
+                pieces
+            } else if pieces != 0 {
                 let (v3, small) = thesis(beam, medium, [sa, sb, r0, r1]);
                 value = v3;
-                (piece & small).bits()
+                pieces & small.bits()
             } else {
                 0
             };
             BeamOut {
                 valued,
-                pieces: piece.bits(),
-                slow: (active & slow).bits(),
+                pieces,
+                slow: (active & slow).bits() | rejected,
                 s0: sa.to_array(),
                 s1: sb.to_array(),
                 r0: r0.to_array(),

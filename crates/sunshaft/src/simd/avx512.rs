@@ -214,6 +214,41 @@ impl S16 {
         }
     }
 
+    /// Lanes 8–15, then lanes 0–7 (the halves swapped).
+    #[inline(always)]
+    pub fn swap_halves(self) -> S16 {
+        // SAFETY: `self` is an S16: the CPU has AVX-512F (module text).
+        unsafe { S16(_mm512_shuffle_f32x4::<0b01_00_11_10>(self.0, self.0)) }
+    }
+
+    /// Lanes 0–7 in both halves.
+    #[inline(always)]
+    pub fn low_both(self) -> S16 {
+        // SAFETY: `self` is an S16: the CPU has AVX-512F (module text).
+        unsafe { S16(_mm512_shuffle_f32x4::<0b01_00_01_00>(self.0, self.0)) }
+    }
+
+    /// Lanes 8–15 in both halves.
+    #[inline(always)]
+    pub fn high_both(self) -> S16 {
+        // SAFETY: `self` is an S16: the CPU has AVX-512F (module text).
+        unsafe { S16(_mm512_shuffle_f32x4::<0b11_10_11_10>(self.0, self.0)) }
+    }
+
+    /// |x| lane by lane.
+    #[inline(always)]
+    pub fn abs(self) -> S16 {
+        // SAFETY: `self` is an S16: the CPU has AVX-512F (module text).
+        unsafe { S16(_mm512_abs_ps(self.0)) }
+    }
+
+    /// Bit i set where lane i of `self` ≤ lane i of `o` (false with a NaN).
+    #[inline(always)]
+    pub fn le_bits(self, o: S16) -> u32 {
+        // SAFETY: `self` is an S16: the CPU has AVX-512F (module text).
+        unsafe { u32::from(_mm512_cmp_ps_mask::<_CMP_LE_OQ>(self.0, o.0)) }
+    }
+
     /// self·b + c with one rounding (f32::mul_add).
     #[inline(always)]
     pub fn fma(self, b: S16, c: S16) -> S16 {

@@ -299,6 +299,34 @@ impl F8 {
         }
     }
 
+    /// Lanes 4–7, then lanes 0–3 (the halves swapped).
+    #[inline(always)]
+    pub fn swap_halves(self) -> F8 {
+        // SAFETY: `self` is an F8: the CPU has AVX2 (module text).
+        unsafe { F8(_mm256_permute2f128_ps::<0x01>(self.0, self.0)) }
+    }
+
+    /// Lanes 0–3 in both halves.
+    #[inline(always)]
+    pub fn low_both(self) -> F8 {
+        // SAFETY: `self` is an F8: the CPU has AVX2 (module text).
+        unsafe { F8(_mm256_permute2f128_ps::<0x00>(self.0, self.0)) }
+    }
+
+    /// Lanes 4–7 in both halves.
+    #[inline(always)]
+    pub fn high_both(self) -> F8 {
+        // SAFETY: `self` is an F8: the CPU has AVX2 (module text).
+        unsafe { F8(_mm256_permute2f128_ps::<0x11>(self.0, self.0)) }
+    }
+
+    /// |x| lane by lane (the sign bit cleared).
+    #[inline(always)]
+    pub fn abs(self) -> F8 {
+        // SAFETY: `self` is an F8: the CPU has AVX2 (module text).
+        unsafe { F8(_mm256_andnot_ps(_mm256_set1_ps(-0.0), self.0)) }
+    }
+
     /// self·b + c with one rounding (f32::mul_add).
     #[inline(always)]
     pub fn fma(self, b: F8, c: F8) -> F8 {
