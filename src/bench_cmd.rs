@@ -48,16 +48,40 @@ fn production(model: &str, width: usize, height: usize) -> Vec<String> {
 /// One timed render.
 struct Run {
     triangles: usize,
+    /// Seconds: the whole preparation (surface, beams, BVH, views), of it the beams and
+    /// the BVH, the render, and writing the EXR (0 where not written).
+    load: f64,
     build: (f64, f64),
     render: f64,
+    write: f64,
     totals: RayTotals,
 }
 
-fn run(overrides: &[String], threads: usize) -> Result<Run> {
-    let scene = Scene::load(file::default_scene(overrides)?)?;
+impl Run {
+    /// What `sunshaft render SCENE --no-png` spends, less parsing and process start.
+    fn job(&self) -> f64 {
+        self.load + self.render + self.write
+    }
+}
+
+/// Loads, renders and, with `exr`, writes the image there (as `sunshaft render` does).
+fn run_to(overrides: &[String], threads: usize, exr: Option<&std::path::Path>) -> Result<Run> {
     let clock = Instant::now();
-    let (_, totals) = render_with_totals(&scene, threads, &|_, _| {})?;
-    Ok(Run { triangles: scene.triangles, build: scene.build_seconds, render: clock.elapsed().as_secs_f64(), totals })
+    let scene = Scene::load(file::default_scene(overrides)?)?;
+    let load = clock.elapsed().as_secs_f64();
+    let clock = Instant::now();
+    let (image, totals) = render_with_totals(&scene, threads, &|_, _| {})?;
+    let render = clock.elapsed().as_secs_f64();
+    let clock = Instant::now();
+    if let Some(path) = exr {
+        sunshaft::output::exr::write_exr(path, &image)?;
+    }
+    let write = if exr.is_some() { clock.elapsed().as_secs_f64() } else { 0.0 };
+    Ok(Run { triangles: scene.triangles, load, build: scene.build_seconds, render, write, totals })
+}
+
+fn run(overrides: &[String], threads: usize) -> Result<Run> {
+    run_to(overrides, threads, None)
 }
 
 /// Peak resident memory of this process (Linux: VmHWM), in MB.
@@ -93,18 +117,23 @@ pub fn run_bench(args: BenchArgs) -> Result<()> {
             stride * stride
         );
         println!(
-            "model      triangles  beam build  BVH build  render (1920×1080)  rays/s      tests/ray  crossings/ray  scalar path  lane use"
+            "model      triangles  prepare  (beams, BVH)      render (1920×1080)  EXR write  whole job  rays/s      tests/ray  crossings/ray  scalar path  lane use"
         );
+        let dir = tempfile::tempdir()?;
         for model in ["physical", "thesis"] {
-            let r = run(&production(model, w, h), args.threads)?;
+            let exr = dir.path().join(format!("{model}.exr"));
+            let r = run_to(&production(model, w, h), args.threads, Some(&exr))?;
             let full = r.render * (stride * stride) as f64;
             let per_ray = |x: u64| x as f64 / r.totals.rays.max(1) as f64;
             println!(
-                "{model:<10} {:>9}  {:>8.3} s  {:>7.3} s  {:>16.2} s  {:>10.0}  {:>9.1}  {:>13.1}  {:>10.1}%  {:>7.1}%",
+                "{model:<10} {:>9}  {:>5.2} s  ({:.2} s, {:.2} s)  {:>16.2} s  {:>7.2} s  {:>7.2} s  {:>10.0}  {:>9.1}  {:>13.1}  {:>10.1}%  {:>7.1}%",
                 r.triangles,
+                r.load,
                 r.build.0,
                 r.build.1,
                 full,
+                r.write,
+                r.job() + r.render * ((stride * stride) as f64 - 1.0),
                 r.totals.rays as f64 / r.render,
                 per_ray(r.totals.beam_tests),
                 per_ray(r.totals.crossings),
