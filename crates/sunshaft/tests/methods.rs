@@ -205,6 +205,17 @@ fn packets_agree_with_one_ray_at_a_time() {
                     let n = if i + width / 2 >= 24 { width - 1 - j % width } else { width };
                     let mut lanes: Vec<Vec<(u32, Contribution)>> = vec![Vec::new(); width];
                     let stats = tracer.trace_packet(&scene, &rays[..n], width, |lane, b, c| lanes[lane].push((b, c)));
+                    // The renderer's sums in lanes: the same totals and counts.
+                    let (sums, counted) = tracer.trace_packet_sums(&scene, &rays[..n], width);
+                    for lane in 0..width {
+                        let total = lanes[lane].iter().fold(sunshaft::scene::Rgb::ZERO, |t, (_, c)| t + c.value);
+                        assert!(
+                            (sums[lane] - total).abs().max_element() <= 1e-12 * total.max_element(),
+                            "{total} {}",
+                            sums[lane]
+                        );
+                        assert_eq!(counted[lane], stats[lane]);
+                    }
                     for lane in 0..width {
                         let mut alone = Vec::new();
                         if lane < n {

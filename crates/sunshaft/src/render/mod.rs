@@ -85,7 +85,7 @@ impl RayTotals {
 }
 
 /// Counters of one ray (for the benchmarks).
-#[derive(Debug, Default, Clone, Copy)]
+#[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
 pub struct RayStats {
     /// Beams tested (candidates from the finder).
     pub beam_tests: u64,
@@ -179,7 +179,39 @@ impl Tracer {
         scene: &Scene,
         rays: &[Ray],
         width: usize,
+        sink: impl FnMut(usize, u32, Contribution),
+    ) -> [RayStats; PACKET] {
+        self.trace_packet_into(scene, rays, width, sink, None)
+    }
+
+    /// The radiance along each of `rays` (the sums of [`Tracer::trace_packet`]'s stretches,
+    /// in another order): the kernel's values are added in lanes, with no call per stretch.
+    #[inline(always)]
+    pub fn trace_packet_sums(
+        &mut self,
+        scene: &Scene,
+        rays: &[Ray],
+        width: usize,
+    ) -> ([Rgb; PACKET], [RayStats; PACKET]) {
+        let mut sample = [Rgb::ZERO; PACKET];
+        let mut sums = [[0.0; PACKET]; 3];
+        let stats = self.trace_packet_into(scene, rays, width, |lane, _, c| sample[lane] += c.value, Some(&mut sums));
+        for (lane, s) in sample.iter_mut().enumerate() {
+            *s += Rgb::new(sums[0][lane], sums[1][lane], sums[2][lane]);
+        }
+        (sample, stats)
+    }
+
+    /// [`Tracer::trace_packet`], the kernel's valued stretches added into `sums` (channel,
+    /// lane) where given, instead of passed to `sink` one by one.
+    #[inline(always)]
+    fn trace_packet_into(
+        &mut self,
+        scene: &Scene,
+        rays: &[Ray],
+        width: usize,
         mut sink: impl FnMut(usize, u32, Contribution),
+        sums: Option<&mut [[f64; PACKET]; 3]>,
     ) -> [RayStats; PACKET] {
         let n = rays.len().min(PACKET);
         #[cfg(target_arch = "x86_64")]
@@ -189,18 +221,21 @@ impl Tracer {
             if width == 8 {
                 // SAFETY: `packet_width` found AVX-512F, which `x8` is compiled for.
                 let lanes = unsafe { packet::x8::Rays::new(&std::array::from_fn(padded)) };
-                return self.trace_packets(scene, &rays[..n], sink, |beam, view, c| unsafe {
+                return self.trace_packets(scene, &rays[..n], sink, sums, |beam, view, c| unsafe {
                     packet::x8::beam(beam, view, &lanes, (&c.s_lo, &c.s_hi), &scene.medium, physical)
                 });
             }
             if width == 4 {
                 // SAFETY: `packet_width` found AVX2, which `x4` is compiled for.
                 let lanes = unsafe { packet::x4::Rays::new(&std::array::from_fn(padded)) };
-                return self.trace_packets(scene, &rays[..n], sink, |beam, view, c| unsafe {
+                return self.trace_packets(scene, &rays[..n], sink, sums, |beam, view, c| unsafe {
                     packet::x4::beam(beam, view, &lanes, (&c.s_lo, &c.s_hi), &scene.medium, physical)
                 });
             }
         }
+        // Ray by ray: every stretch goes to `sink`.
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = sums;
         let mut stats = [RayStats::default(); PACKET];
         for (lane, ray) in rays[..n].iter().enumerate() {
             stats[lane] = self.trace(scene, ray, |beam, c| sink(lane, beam, c));
@@ -216,6 +251,7 @@ impl Tracer {
         scene: &Scene,
         rays: &[Ray],
         mut sink: impl FnMut(usize, u32, Contribution),
+        mut sums: Option<&mut [[f64; PACKET]; 3]>,
         kernel: impl Fn(&Beam, &Viewed, &PacketCandidate) -> packet::BeamOut<N>,
     ) -> [RayStats; PACKET] {
         let mut stats = [RayStats::default(); PACKET];
@@ -236,6 +272,20 @@ impl Tracer {
                 st.beam_tests += u64::from(c.lanes >> lane & 1);
             }
             let mut bits = out.pieces;
+            if let Some(sums) = sums.as_deref_mut() {
+                // Valued pieces: added lane by lane, branch-free (vectorized); the rest below.
+                let valued = out.pieces & out.valued;
+                for c in 0..3 {
+                    for lane in 0..N {
+                        let on = valued >> lane & 1 == 1;
+                        sums[c][lane] += if on { out.value[c][lane] } else { 0.0 };
+                    }
+                }
+                for (lane, st) in stats.iter_mut().enumerate().take(N) {
+                    st.crossings += u64::from(valued >> lane & 1);
+                }
+                bits &= !valued;
+            }
             while bits != 0 {
                 let lane = bits.trailing_zeros() as usize;
                 bits &= bits - 1;
@@ -410,9 +460,7 @@ fn render_tile(
                         for k in 1..n {
                             packet[k] = rays[index(at[k])];
                         }
-                        let mut sample = [Rgb::ZERO; PACKET];
-                        let stats =
-                            tracer.trace_packet(scene, &packet[..n], width, |lane, _, c| sample[lane] += c.value);
+                        let (sample, stats) = tracer.trace_packet_sums(scene, &packet[..n], width);
                         for k in 0..n {
                             px[index(at[k])] += sample[k];
                             tracer.totals.add(&RayTotals::ray(&stats[k]));
