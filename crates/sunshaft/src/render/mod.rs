@@ -275,10 +275,9 @@ impl Tracer {
             if let Some(sums) = sums.as_deref_mut() {
                 // Valued pieces: added lane by lane, branch-free (vectorized); the rest below.
                 let valued = out.pieces & out.valued;
-                for c in 0..3 {
-                    for lane in 0..N {
-                        let on = valued >> lane & 1 == 1;
-                        sums[c][lane] += if on { out.value[c][lane] } else { 0.0 };
+                for (sum, value) in sums.iter_mut().zip(&out.value) {
+                    for (lane, (s, &v)) in sum.iter_mut().zip(value).enumerate() {
+                        *s += if valued >> lane & 1 == 1 { v } else { 0.0 };
                     }
                 }
                 for (lane, st) in stats.iter_mut().enumerate().take(N) {
