@@ -463,7 +463,22 @@ macro_rules! kernel {
             let (e, b) = ([e.x, e.y, e.z], [b.x, b.y, b.z]);
             let k = each3!(|c| v(b[c]) * m);
             let small = k[0].abs().lt(v(0.5)) & k[1].abs().lt(v(0.5)) & k[2].abs().lt(v(0.5));
-            let series = |k: F, c: &[f64; SERIES_TERMS]| c.iter().rev().fold(v(0.0), |acc, &cn| acc.fma(-k, v(cn)));
+            // g1 and g2 by their series in f32 lanes (rounding 2·10⁻⁷ relative, as the
+            // attenuation's exp): channels 0 and 1 side by side, then channel 2's g1 and g2.
+            let horner = |k: H, lo: &[f64; SERIES_TERMS], hi: &[f64; SERIES_TERMS]| {
+                let minus_k = H::splat(0.0) - k;
+                lo.iter()
+                    .zip(hi)
+                    .rev()
+                    .fold(H::splat(0.0), |acc, (&a, &b)| acc.fma(minus_k, H::pair(a as f32, b as f32)))
+            };
+            let (k01, k22) = (H::from_halves(k[0], k[1]), H::from_halves(k[2], k[2]));
+            let ((g1_0, g1_1), (g2_0, g2_1), (g1_2, g2_2)) = (
+                horner(k01, &SERIES_G1, &SERIES_G1).halves(),
+                horner(k01, &SERIES_G2, &SERIES_G2).halves(),
+                horner(k22, &SERIES_G1, &SERIES_G2).halves(),
+            );
+            let (g1, g2) = ([g1_0, g1_1, g1_2], [g2_0, g2_1, g2_2]);
             // The attenuation to the entry, e^{−b(r1+s1)}, in f32 lanes (exp_rgb).
             let arg = |c: usize| -v(b[c]) * (ra + sa);
             let (a01, a22) =
@@ -472,8 +487,7 @@ macro_rules! kernel {
             let mut out = [[0.0; N]; 3];
             for c in 0..3 {
                 let (l1, l2) = (v(e[c]) * qa, v(e[c]) * qb);
-                let (g1, g2) = (series(k[c], &SERIES_G1), series(k[c], &SERIES_G2));
-                out[c] = ((((rb - ra) * v(b[c])) * att[c]) * (l2 - l1).fma(g2, l1 * g1)).to_array();
+                out[c] = ((((rb - ra) * v(b[c])) * att[c]) * (l2 - l1).fma(g2[c], l1 * g1[c])).to_array();
             }
             (out, small)
         }

@@ -194,6 +194,16 @@ impl S16 {
         S16(_mm512_set1_ps(x))
     }
 
+    /// `lo` in lanes 0–7 and `hi` in lanes 8–15.
+    ///
+    /// # Safety
+    /// The CPU must have AVX-512F and FMA (this makes the token that the other operations rely on).
+    #[inline]
+    #[target_feature(enable = "avx512f,fma")]
+    pub fn pair(lo: f32, hi: f32) -> S16 {
+        S16(_mm512_mask_blend_ps(0xFF00, _mm512_set1_ps(lo), _mm512_set1_ps(hi)))
+    }
+
     /// `lo` in lanes 0–7 and `hi` in lanes 8–15, each rounded to f32 (as `as f32` rounds).
     #[inline(always)]
     pub fn from_halves(lo: D8, hi: D8) -> S16 {

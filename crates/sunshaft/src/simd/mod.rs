@@ -248,6 +248,16 @@ impl F8 {
         F8(_mm256_set1_ps(x))
     }
 
+    /// `lo` in lanes 0–3 and `hi` in lanes 4–7.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2 and FMA (this makes the token that the other operations rely on).
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    pub fn pair(lo: f32, hi: f32) -> F8 {
+        F8(_mm256_blend_ps::<0xF0>(_mm256_set1_ps(lo), _mm256_set1_ps(hi)))
+    }
+
     /// A constructor.
     ///
     /// # Safety
