@@ -76,6 +76,10 @@ fn flat_surface_matches_the_closed_form() {
                         &format!("camera.near={near}"),
                         &format!("water.floor_depth={FLOOR}"),
                         "camera.position=[3.0, -7.0, -2.0]",
+                        // Looking down, so that the camera's view includes descending rays
+                        // and the beams are not cut at its depth (`Scene::view_floor`): the
+                        // directions below go everywhere.
+                        "camera.look_at=[3.0, -9.0, -2.5]",
                         "water.sigma_a=[0.3, 0.08, 0.04]",
                         "water.sigma_s=[0.05, 0.06, 0.07]",
                         "water.phase_g=0.6",

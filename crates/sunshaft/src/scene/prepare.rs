@@ -32,6 +32,10 @@ pub struct Scene {
     pub r_cutoff: f64,
     /// The surface's highest point: no beam reaches above it, so rays rising past it end.
     pub y_top: f64,
+    /// The height below which the beams were cut off ([`view_floor`]): the floor, or the
+    /// lowest point a camera ray reaches. A ray the camera does not shoot (a direction
+    /// outside its view) sees no light from below it.
+    pub view_floor: Option<f64>,
     /// Whether the camera lies in each beam, when every view ray starts at the camera
     /// (`near` = 0); `None` otherwise.
     pub camera_inside: Option<Vec<bool>>,
@@ -113,12 +117,13 @@ impl Scene {
         }
 
         let camera = Camera::new(cam);
+        let floor = view_floor(&camera, cutoff, w.floor_depth);
         let settings = BeamSettings {
             sun_direction: desc.sun.direction,
             irradiance: desc.sun.irradiance,
             ior: w.ior,
             model: w.model,
-            floor: view_floor(&camera, cutoff, w.floor_depth),
+            floor,
             s_cutoff: cutoff,
         };
         let clock = std::time::Instant::now();
@@ -147,6 +152,7 @@ impl Scene {
             accel,
             r_cutoff: cutoff,
             y_top,
+            view_floor: floor,
             warnings,
             triangles: mesh.triangles.len(),
             build_seconds: (beams_seconds, accel_seconds),
@@ -156,7 +162,8 @@ impl Scene {
 
     /// The view ray from the camera in unit direction `dir`: from `near` to the floor, the
     /// attenuation cut-off, or (rising) the height of the surface's highest point, whichever
-    /// comes first.
+    /// comes first. For a direction in the camera's view (the beams end below what it
+    /// sees: [`Scene::view_floor`]).
     pub fn ray(&self, dir: DVec3) -> Ray {
         let origin = self.camera.position;
         let mut r_max = self.r_cutoff;
