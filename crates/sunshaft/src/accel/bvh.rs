@@ -131,47 +131,24 @@ impl Bvh {
     /// mean beam direction, y < 0) is vertical.
     pub fn build(beams: &[Beam], axis: DVec3) -> Self {
         let shear = if axis.y < 0.0 { (axis.x / axis.y, axis.z / axis.y) } else { (0.0, 0.0) };
-        let mut prims: Vec<Prim> = beams
-            .par_iter()
+        // In chunks of beams, each into its own vector, then one copy into place: no
+        // reallocation as the list grows (rayon's `flat_map_iter(..).collect()` grew and
+        // copied it, most of the build on small scenes).
+        let chunks: Vec<Vec<Prim>> = beams
+            .par_chunks(2048)
             .enumerate()
-            .flat_map_iter(|(i, b)| {
-                let edge = (0..3).map(|k| (b.p[(k + 1) % 3] - b.p[k]).length()).fold(0.0, f64::max);
-                // Sideways growth per unit s in the sheared frame: how far the vertex
-                // directions are from vertical and from each other.
-                let t = b.t.map(|t| shear_point(t, shear));
-                let spread = t
-                    .iter()
-                    .map(|ti| DVec3::new(ti.x, 0.0, ti.z).length())
-                    .chain((0..3).map(|k| (t[k] - t[(k + 1) % 3]).length()))
-                    .fold(0.0, f64::max);
-                let cuts = segment_cuts(b.s_max, SPREAD_EDGES * edge / spread.max(1e-300));
-                (0..cuts.len() - 1).map(move |k| {
-                    let (s0, s1) = (cuts[k], cuts[k + 1]);
-                    let mut lo = DVec3::splat(f64::INFINITY);
-                    let mut hi = DVec3::splat(f64::NEG_INFINITY);
-                    let (mut d_lo, mut d_hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-                    for s in [s0, s1] {
-                        for v in b.caustic_triangle(s) {
-                            let v = shear_point(v, shear);
-                            lo = lo.min(v);
-                            hi = hi.max(v);
-                            for (k, d) in [v.x + v.z, v.x - v.z].into_iter().enumerate() {
-                                (d_lo[k], d_hi[k]) = (d_lo[k].min(d), d_hi[k].max(d));
-                            }
-                        }
-                    }
-                    let pad = |k: usize| 1e-5 * (1.0 + d_lo[k].abs().max(d_hi[k].abs()));
-                    Prim {
-                        bounds: Aabb::from_f64(lo, hi),
-                        diag_lo: [0, 1].map(|k| round_down(d_lo[k] - pad(k))),
-                        diag_hi: [0, 1].map(|k| round_up(d_hi[k] + pad(k))),
-                        beam: i as u32,
-                        s0: round_down(s0),
-                        s1: round_up(s1),
-                    }
-                })
+            .map(|(c, chunk)| {
+                let mut out = Vec::with_capacity(chunk.len() * 8);
+                for (k, b) in chunk.iter().enumerate() {
+                    segment_prims(b, (c * 2048 + k) as u32, shear, &mut out);
+                }
+                out
             })
             .collect();
+        let mut prims = Vec::with_capacity(chunks.iter().map(Vec::len).sum());
+        for chunk in chunks {
+            prims.extend_from_slice(&chunk);
+        }
         let nodes = if prims.is_empty() { Vec::new() } else { collapse(&build(&mut prims)) };
         Bvh { nodes, prims, beams: beams.len(), shear }
     }
@@ -308,21 +285,69 @@ fn collapse_into(bin: &[Node], root: usize, out: &mut Vec<Node4>) -> u32 {
     me as u32
 }
 
+/// The segment boxes of beam `b` (index `beam`), appended to `out`: each bounded by the
+/// caustic triangles at its two ends (each computed once, in the sheared frame), on the
+/// axes and on the diagonals x' ± z'.
+fn segment_prims(b: &Beam, beam: u32, shear: (f64, f64), out: &mut Vec<Prim>) {
+    let edge = (0..3).map(|k| (b.p[(k + 1) % 3] - b.p[k]).length()).fold(0.0, f64::max);
+    // Sideways growth per unit s in the sheared frame: how far the vertex directions are
+    // from vertical and from each other.
+    let t = b.t.map(|t| shear_point(t, shear));
+    let spread = t
+        .iter()
+        .map(|ti| DVec3::new(ti.x, 0.0, ti.z).length())
+        .chain((0..3).map(|k| (t[k] - t[(k + 1) % 3]).length()))
+        .fold(0.0, f64::max);
+    let (cuts, n) = segment_cuts(b.s_max, SPREAD_EDGES * edge / spread.max(1e-300));
+    // Per cut: the box and the diagonal ranges of its caustic triangle.
+    let bounds = |s: f64| {
+        let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+        let (mut d_lo, mut d_hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for v in b.caustic_triangle(s) {
+            let v = shear_point(v, shear);
+            (lo, hi) = (lo.min(v), hi.max(v));
+            for (k, d) in [v.x + v.z, v.x - v.z].into_iter().enumerate() {
+                (d_lo[k], d_hi[k]) = (d_lo[k].min(d), d_hi[k].max(d));
+            }
+        }
+        (lo, hi, d_lo, d_hi)
+    };
+    let mut above = bounds(cuts[0]);
+    for k in 0..n - 1 {
+        let below = bounds(cuts[k + 1]);
+        let (lo, hi) = (above.0.min(below.0), above.1.max(below.1));
+        let d_lo = [above.2[0].min(below.2[0]), above.2[1].min(below.2[1])];
+        let d_hi = [above.3[0].max(below.3[0]), above.3[1].max(below.3[1])];
+        let pad = |k: usize| 1e-5 * (1.0 + d_lo[k].abs().max(d_hi[k].abs()));
+        out.push(Prim {
+            bounds: Aabb::from_f64(lo, hi),
+            diag_lo: [0, 1].map(|k| round_down(d_lo[k] - pad(k))),
+            diag_hi: [0, 1].map(|k| round_up(d_hi[k] + pad(k))),
+            beam,
+            s0: round_down(cuts[k]),
+            s1: round_up(cuts[k + 1]),
+        });
+        above = below;
+    }
+}
+
 /// Where a beam's segments start and end along s: the first segment is `first` long (the
 /// beam spreads sideways by [`SPREAD_EDGES`] top edges over it), each next one [`SEGMENT_GROWTH`] times
 /// longer, at most [`MAX_SEGMENTS`], the last ending at s_max. Short segments near the
 /// surface, where every view ray that looks up meets the beams, and few down the long
 /// attenuation-limited tail (4 km for the thesis's blue b = 0.0025).
-fn segment_cuts(s_max: f64, first: f64) -> Vec<f64> {
-    let mut cuts = vec![0.0];
+/// Returns the cuts and how many there are (segments + 1), on the stack.
+fn segment_cuts(s_max: f64, first: f64) -> ([f64; MAX_SEGMENTS + 1], usize) {
+    let mut cuts = [0.0; MAX_SEGMENTS + 1];
+    let mut n = 1;
     let mut len = first.max(1e-9 * s_max);
-    while cuts.len() < MAX_SEGMENTS && cuts[cuts.len() - 1] + len < s_max {
-        let next = cuts[cuts.len() - 1] + len;
-        cuts.push(next);
+    while n < MAX_SEGMENTS && cuts[n - 1] + len < s_max {
+        cuts[n] = cuts[n - 1] + len;
+        n += 1;
         len *= SEGMENT_GROWTH;
     }
-    cuts.push(s_max);
-    cuts
+    cuts[n] = s_max;
+    (cuts, n + 1)
 }
 
 /// The largest f32 ≤ v.
