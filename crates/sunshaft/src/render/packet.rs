@@ -21,9 +21,11 @@
 //! beam with the scalar path, which gives the answer the renderer always gave. Every fast
 //! lane repeats the scalar path's floating-point operations in its order, except that it
 //! fuses each multiply-add (FMA: one rounding instead of two, and a tenth of the render
-//! time, the kernel being bound by its floating-point instructions), so it agrees with
-//! the scalar path to rounding (test `packets_agree_with_one_ray_at_a_time` in
-//! tests/methods.rs).
+//! time, the kernel being bound by its floating-point instructions) and keeps the values'
+//! last steps in f32 lanes (the physical model's path, exponentials and Simpson's rule,
+//! the thesis model's series: the scalar path has the weight and the exponentials in f32
+//! too), so it agrees with the scalar path to rounding: stretches to 10⁻⁹, values within
+//! 4·10⁻⁶ (test `packets_agree_with_one_ray_at_a_time` in tests/methods.rs).
 
 #![cfg(target_arch = "x86_64")]
 
