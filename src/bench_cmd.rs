@@ -72,11 +72,14 @@ fn run_to(overrides: &[String], threads: usize, exr: Option<&std::path::Path>) -
     let clock = Instant::now();
     let (image, totals) = render_with_totals(&scene, threads, &|_, _| {})?;
     let render = clock.elapsed().as_secs_f64();
-    let clock = Instant::now();
-    if let Some(path) = exr {
-        sunshaft::output::exr::write_exr(path, &image)?;
-    }
-    let write = if exr.is_some() { clock.elapsed().as_secs_f64() } else { 0.0 };
+    let write = match exr {
+        Some(path) => {
+            let clock = Instant::now();
+            sunshaft::output::exr::write_exr(path, &image)?;
+            clock.elapsed().as_secs_f64()
+        }
+        None => 0.0,
+    };
     Ok(Run { triangles: scene.triangles, load, build: scene.build_seconds, render, write, totals })
 }
 

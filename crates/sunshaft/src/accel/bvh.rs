@@ -134,13 +134,14 @@ impl Bvh {
         // In chunks of beams, each into its own vector, then one copy into place: no
         // reallocation as the list grows (rayon's `flat_map_iter(..).collect()` grew and
         // copied it, most of the build on small scenes).
+        const CHUNK: usize = 2048;
         let chunks: Vec<Vec<Prim>> = beams
-            .par_chunks(2048)
+            .par_chunks(CHUNK)
             .enumerate()
             .map(|(c, chunk)| {
                 let mut out = Vec::with_capacity(chunk.len() * 8);
                 for (k, b) in chunk.iter().enumerate() {
-                    segment_prims(b, (c * 2048 + k) as u32, shear, &mut out);
+                    segment_prims(b, (c * CHUNK + k) as u32, shear, &mut out);
                 }
                 out
             })

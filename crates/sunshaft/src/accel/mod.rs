@@ -157,7 +157,7 @@ impl Accel {
 
     /// Within a tile's list ([`Accel::begin_tile`]), narrows it to the boxes that some of
     /// `rays` (a block of the tile's rays) may meet, in the same order (by beam), for the
-    /// packets among `rays`: each then scans a third of the boxes (the same candidates).
+    /// packets among `rays`: each then scans fewer boxes (and finds the same candidates).
     /// Nothing changes where the tile has no list.
     pub fn begin_block(&self, rays: &[Ray], q: &mut Query) {
         q.in_block = match self {

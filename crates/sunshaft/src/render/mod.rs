@@ -1,13 +1,15 @@
 //! Rendering: tiles of pixels in parallel (rayon), each pixel the average of its samples,
 //! each sample the sum over the beams its ray crosses.
 //!
-//! Where the CPU has AVX2, camera rays go in packets ([`Tracer::trace_packet`]): four
+//! Where the CPU has AVX2, camera rays go in packets ([`Tracer::trace_packet_sums`]): four
 //! (2×2 pixels), or eight (two such blocks side by side) with AVX-512. Each tile first lists
-//! the BVH segment boxes its rays may meet (`Accel::begin_tile`), each packet finds the
-//! union of its rays' candidate beams in that list, and the kernel ([`packet::x4::beam`],
+//! the BVH segment boxes its rays may meet (`Accel::begin_tile`), each 8×8 block of it
+//! narrows that list (`Accel::begin_block`), each packet finds the union of its rays'
+//! candidate beams in its block's list, and the kernel ([`packet::x4::beam`],
 //! [`packet::x8::beam`]) settles each beam for all its rays in SIMD lanes, leaving the rare
-//! hard cases (chords that turn back at a fold, near-degenerate sweeps) to the scalar path, which agrees with it to rounding. Otherwise a camera ray goes
-//! through three passes over its candidates ([`Tracer::trace`]: edge roots, pieces,
+//! hard cases (chords that turn back at a fold, near-degenerate sweeps) to the scalar path,
+//! which agrees with it to rounding. Otherwise a camera ray goes through three passes over
+//! its candidates ([`Tracer::trace`]: edge roots, pieces,
 //! integrals). The whole ray path is compiled for the baseline x86-64 and for AVX2, chosen
 //! at run time (`render_tile`, [`packet_width`], [`simd_path`]).
 

@@ -123,22 +123,17 @@ impl Bvh {
         use crate::simd::F8;
         let n = rays.len();
         let o = shear_point(rays[0].origin, self.shear).as_vec3a();
-        let mut q = [[0.0f32; 8]; 5];
+        // Per ray: the inverse direction on the axes and on the diagonals, and the range.
+        let mut q = [[0.0f32; 8]; 7];
         for k in 0..8 {
             let r = &rays[k.min(n - 1)];
-            let inv = Vec3::ONE / shear_point(r.dir, self.shear).as_vec3a();
-            let t = ray_range(r);
-            for (q, x) in q.iter_mut().zip([inv.x, inv.y, inv.z, t.0, t.1]) {
+            let dir = shear_point(r.dir, self.shear).as_vec3a();
+            let (inv, diag, t) = (Vec3::ONE / dir, Diag::new(o, dir), ray_range(r));
+            for (q, x) in q.iter_mut().zip([inv.x, inv.y, inv.z, diag.inv[0], diag.inv[1], t.0, t.1]) {
                 q[k] = x;
             }
         }
-        let mut d = [[0.0f32; 8]; 2];
-        for k in 0..8 {
-            let diag = Diag::new(o, shear_point(rays[k.min(n - 1)].dir, self.shear).as_vec3a());
-            (d[0][k], d[1][k]) = (diag.inv[0], diag.inv[1]);
-        }
-        let [ix, iy, iz, t0, t1] = q.map(|x| F8::from_array(x));
-        let [ip, im] = d.map(|x| F8::from_array(x));
+        let [ix, iy, iz, ip, im, t0, t1] = q.map(|x| F8::from_array(x));
         let (ox, oy, oz) = (F8::splat(o.x), F8::splat(o.y), F8::splat(o.z));
         let (op, om) = (F8::splat(o.x + o.z), F8::splat(o.x - o.z));
         let active = (1u32 << n) - 1;
@@ -214,11 +209,10 @@ impl Packet4 {
     #[inline(always)]
     fn new(bvh: &Bvh, rays: &[Ray; 4], n: usize) -> Self {
         let o = shear_point(rays[0].origin, bvh.shear).as_vec3a();
-        let inv: [Vec3; 4] =
-            std::array::from_fn(|k| Vec3::ONE / shear_point(rays[k.min(n - 1)].dir, bvh.shear).as_vec3a());
+        let dir: [Vec3; 4] = std::array::from_fn(|k| shear_point(rays[k.min(n - 1)].dir, bvh.shear).as_vec3a());
+        let inv = dir.map(|d| Vec3::ONE / d);
         let t: [(f32, f32); 4] = std::array::from_fn(|k| ray_range(&rays[k.min(n - 1)]));
-        let d: [Diag; 4] =
-            std::array::from_fn(|k| Diag::new(o, shear_point(rays[k.min(n - 1)].dir, bvh.shear).as_vec3a()));
+        let d = dir.map(|dir| Diag::new(o, dir));
         let lanes = |f: &dyn Fn(usize) -> f32| Vec4::new(f(0), f(1), f(2), f(3));
         Packet4 {
             lanes: [
