@@ -78,7 +78,7 @@ struct Prim {
     /// The segment's range on the diagonal axes x' + z' and x' − z' (rounded outward and
     /// padded as the box): with the box, an octagon around it in x'z'. The ocean's triangles
     /// are half grid cells, which fill half their box; the diagonal cuts off the other half
-    /// (a fifth fewer false candidates on the production frame, BENCHMARKS.md).
+    /// (beam tests per ray 332 → 270 on the production frame, BENCHMARKS.md).
     diag_lo: [f32; 2],
     diag_hi: [f32; 2],
     beam: u32,
