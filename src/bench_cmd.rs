@@ -22,6 +22,11 @@ pub struct BenchArgs {
     /// Worker threads (0 = one per core).
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
+    /// Ocean grids (N for N×N cells, 2N² triangles) of the side-by-side ratio, each at
+    /// 320×180: 64 is the issue's example, 256 the production frame's own surface (its brute
+    /// force takes about eight minutes here).
+    #[arg(long, value_delimiter = ',', default_value = "64,128,256")]
+    pub grids: Vec<usize>,
 }
 
 /// The production frame of issue 4, as overrides of the default scene.
@@ -149,12 +154,13 @@ pub fn run_bench(args: BenchArgs) -> Result<()> {
         }
     }
     if want("ratio") {
-        // The production view reduced to 320×180 on two coarser grids: the suggested 64²
-        // (8,192 triangles, beams four times wider than the production frame's, so five
-        // times fewer crossings per ray, which the brute force does not care about) and 128²
-        // (32,768 triangles, closer to the production frame's mix; its brute force takes
-        // about two and a half minutes).
-        for grid in [64usize, 128] {
+        // The production view reduced to 320×180, on the production frame's own 256² surface
+        // and on coarser ones. The brute force's cost is set by the triangles, ours by the
+        // beams each ray crosses: a coarser grid has wider beams, so fewer crossings per ray
+        // than the production frame (43 at 64², 215 at 256²), and its ratio understates the
+        // production frame's. Reducing only the pixels keeps both sides' cost per ray; our BVH
+        // build, which does not shrink with the image, is counted on our side.
+        for &grid in &args.grids {
             let triangles = 2 * grid * grid;
             println!(
                 "\n## The thesis's method side by side: {triangles} triangles ({grid}² grid), 320×180, model = thesis"

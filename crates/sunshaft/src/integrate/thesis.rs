@@ -75,6 +75,11 @@ const fn series_coefficients(shift: f64) -> [f64; SERIES_TERMS] {
 }
 
 pub(crate) const SERIES_G1: [f64; SERIES_TERMS] = series_coefficients(1.0);
+
+/// Terms of the series in f32 lanes (the packet kernel): for |k| < 0.5 their truncation
+/// stays below 4·10⁻⁸ relative, under f32's own rounding (6·10⁻⁸) (test
+/// `eight_terms_suffice_in_f32`).
+pub(crate) const F32_SERIES_TERMS: usize = 8;
 pub(crate) const SERIES_G2: [f64; SERIES_TERMS] = series_coefficients(2.0);
 
 /// The thesis model on one stretch. Each preimage branch runs continuously from r1 = a to
@@ -146,6 +151,21 @@ mod tests {
         for k in [0.5f64 - 1e-12, -0.5 + 1e-12] {
             let k2 = k + 2e-12 * k.signum();
             assert!((g1(k) - g1(k2)).abs() < 1e-10 && (g2(k) - g2(k2)).abs() < 1e-10);
+        }
+    }
+
+    #[test]
+    fn eight_terms_suffice_in_f32() {
+        // At |k| = 0.5 (the largest the series takes, either sign) the truncated series is
+        // within 4·10⁻⁸ of the full one; one term fewer would not be.
+        let sum = |k: f64, c: &[f64]| c.iter().rev().fold(0.0, |acc, &cn| acc * -k + cn);
+        let n = F32_SERIES_TERMS;
+        for k in [0.5, -0.5] {
+            for c in [&SERIES_G1, &SERIES_G2] {
+                let full = sum(k, c);
+                assert!((sum(k, &c[..n]) / full - 1.0).abs() < 4e-8, "k = {k}, {n} terms");
+                assert!((sum(k, &c[..n - 1]) / full - 1.0).abs() > 4e-8, "k = {k}, {} terms", n - 1);
+            }
         }
     }
 

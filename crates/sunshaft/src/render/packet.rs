@@ -442,12 +442,13 @@ macro_rules! kernel {
         }
 
         /// The thesis model on each lane's piece [s0, s1] (r from r0 to r1): `thesis_piece` and
-        /// eq. 3.6 (`integrate::thesis::eq_3_6`) lane = ray, the same operations, for the lanes where
-        /// every channel's bM is below 0.5 (its series; the mask says which).
+        /// eq. 3.6 (`integrate::thesis::eq_3_6`) lane = ray, the same operations (but the series
+        /// in f32, to fewer terms), for the lanes where every channel's bM is below 0.5 (its
+        /// series; the mask says which).
         #[inline]
         #[target_feature(enable = $feature)]
         fn thesis(beam: &Beam, medium: &Medium, [s0, s1, r0, r1]: [F; 4]) -> ([[f64; N]; 3], M) {
-            use crate::integrate::thesis::{SERIES_G1, SERIES_G2, SERIES_TERMS};
+            use crate::integrate::thesis::{F32_SERIES_TERMS, SERIES_G1, SERIES_G2, SERIES_TERMS};
             let v = F::splat;
             // In increasing r.
             let forward = r0.le(r1);
@@ -466,11 +467,13 @@ macro_rules! kernel {
             let k = each3!(|c| v(b[c]) * m);
             let small = k[0].abs().lt(v(0.5)) & k[1].abs().lt(v(0.5)) & k[2].abs().lt(v(0.5));
             // g1 and g2 by their series in f32 lanes (rounding 2·10⁻⁷ relative, as the
-            // attenuation's exp): channels 0 and 1 side by side, then channel 2's g1 and g2.
+            // attenuation's exp; `F32_SERIES_TERMS` terms): channels 0 and 1 side by side,
+            // then channel 2's g1 and g2.
             let horner = |k: H, lo: &[f64; SERIES_TERMS], hi: &[f64; SERIES_TERMS]| {
                 let minus_k = H::splat(0.0) - k;
-                lo.iter()
-                    .zip(hi)
+                lo[..F32_SERIES_TERMS]
+                    .iter()
+                    .zip(&hi[..F32_SERIES_TERMS])
                     .rev()
                     .fold(H::splat(0.0), |acc, (&a, &b)| acc.fma(minus_k, H::pair(a as f32, b as f32)))
             };
