@@ -60,6 +60,7 @@ struct Run {
     render: f64,
     write: f64,
     totals: RayTotals,
+    image: sunshaft::output::Image,
 }
 
 impl Run {
@@ -85,7 +86,7 @@ fn run_to(overrides: &[String], threads: usize, exr: Option<&std::path::Path>) -
         }
         None => 0.0,
     };
-    Ok(Run { triangles: scene.triangles, load, build: scene.build_seconds, render, write, totals })
+    Ok(Run { triangles: scene.triangles, load, build: scene.build_seconds, render, write, totals, image })
 }
 
 fn run(overrides: &[String], threads: usize) -> Result<Run> {
@@ -176,6 +177,11 @@ pub fn run_bench(args: BenchArgs) -> Result<()> {
             println!("thesis method (accel = none, secant): {:.2} s", brute.render);
             println!("sunshaft      (accel = bvh, exact):   {:.3} s (+ {:.3} s BVH build)", ours.render, ours.build.1);
             println!("ratio: {:.0}×", brute.render / (ours.render + ours.build.1));
+            // The two compute one image (the secant iteration converges to the exact roots).
+            let peak = ours.image.pixels.iter().flatten().fold(0.0f32, |m, &x| m.max(x.abs()));
+            let diff = ours.image.pixels.iter().flatten().zip(brute.image.pixels.iter().flatten());
+            let max_diff = diff.fold(0.0f32, |m, (a, b)| m.max((a - b).abs()));
+            println!("images: largest difference {:.1e} of the peak", max_diff / peak.max(f32::MIN_POSITIVE));
             // Brute force costs O(pixels × triangles): scale to the production frame.
             let scale = (1920.0 * 1080.0) / (320.0 * 180.0) * (131_072.0 / triangles as f64);
             println!(
