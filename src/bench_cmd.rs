@@ -177,7 +177,8 @@ pub fn run_bench(args: BenchArgs) -> Result<()> {
             println!("thesis method (accel = none, secant): {:.2} s", brute.render);
             println!("sunshaft      (accel = bvh, exact):   {:.3} s (+ {:.3} s BVH build)", ours.render, ours.build.1);
             println!("ratio: {:.0}×", brute.render / (ours.render + ours.build.1));
-            // The two compute one image (the secant iteration converges to the exact roots).
+            // The two methods compute the same image, up to how closely the secant iteration
+            // (at most `max_iterations` steps) finds the sides' crossings.
             let peak = ours.image.pixels.iter().flatten().fold(0.0f32, |m, &x| m.max(x.abs()));
             let diff = ours.image.pixels.iter().flatten().zip(brute.image.pixels.iter().flatten());
             let max_diff = diff.fold(0.0f32, |m, (a, b)| m.max((a - b).abs()));
