@@ -163,8 +163,9 @@ pub fn run_bench(args: BenchArgs) -> Result<()> {
         // build, which does not shrink with the image, is counted on our side.
         for &grid in &args.grids {
             let triangles = 2 * grid * grid;
+            let note = if grid == 256 { ": the production frame's surface" } else { "" };
             println!(
-                "\n## The thesis's method side by side: {triangles} triangles ({grid}² grid), 320×180, model = thesis"
+                "\n## The thesis's method side by side: {triangles} triangles ({grid}² grid{note}), 320×180, model = thesis"
             );
             let base = |extra: &[&str]| {
                 let mut o = production("thesis", 320, 180);
