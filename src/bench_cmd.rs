@@ -60,6 +60,7 @@ struct Run {
     render: f64,
     write: f64,
     totals: RayTotals,
+    /// The rendered image.
     image: sunshaft::output::Image,
 }
 
@@ -178,8 +179,9 @@ pub fn run_bench(args: BenchArgs) -> Result<()> {
             println!("thesis method (accel = none, secant): {:.2} s", brute.render);
             println!("sunshaft      (accel = bvh, exact):   {:.3} s (+ {:.3} s BVH build)", ours.render, ours.build.1);
             println!("ratio: {:.0}×", brute.render / (ours.render + ours.build.1));
-            // The two methods compute the same image, up to how closely the secant iteration
-            // (at most `max_iterations` steps) finds the sides' crossings.
+            // The two methods compute the same image but where the secant iteration does not
+            // converge in `max_iterations` steps: that side counts as not crossed (as in the
+            // thesis, §4), and the pixel pairs its stretches wrongly (BENCHMARKS.md).
             let peak = ours.image.pixels.iter().flatten().fold(0.0f32, |m, &x| m.max(x.abs()));
             let diff = ours.image.pixels.iter().flatten().zip(brute.image.pixels.iter().flatten());
             let max_diff = diff.fold(0.0f32, |m, (a, b)| m.max((a - b).abs()));

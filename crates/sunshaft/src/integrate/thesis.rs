@@ -76,11 +76,12 @@ const fn series_coefficients(shift: f64) -> [f64; SERIES_TERMS] {
 
 pub(crate) const SERIES_G1: [f64; SERIES_TERMS] = series_coefficients(1.0);
 
+pub(crate) const SERIES_G2: [f64; SERIES_TERMS] = series_coefficients(2.0);
+
 /// Terms of the series in f32 lanes (the packet kernel): for |k| < 0.5 their truncation
 /// stays below 4·10⁻⁸ relative, under f32's own rounding (6·10⁻⁸) (test
 /// `eight_terms_suffice_in_f32`).
 pub(crate) const F32_SERIES_TERMS: usize = 8;
-pub(crate) const SERIES_G2: [f64; SERIES_TERMS] = series_coefficients(2.0);
 
 /// The thesis model on one stretch. Each preimage branch runs continuously from r1 = a to
 /// r2 = b (the count is constant on a stretch and branches never cross), so the branches at
