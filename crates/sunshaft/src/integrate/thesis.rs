@@ -75,7 +75,6 @@ const fn series_coefficients(shift: f64) -> [f64; SERIES_TERMS] {
 }
 
 pub(crate) const SERIES_G1: [f64; SERIES_TERMS] = series_coefficients(1.0);
-
 pub(crate) const SERIES_G2: [f64; SERIES_TERMS] = series_coefficients(2.0);
 
 /// Terms of the series in f32 lanes (the packet kernel): for |k| < 0.5 their truncation
