@@ -1,4 +1,4 @@
-//! `sunshaft bench`: the benchmark of issue 4 — the production frame, the side-by-side ratio
+//! `sunshaft bench`: the project's benchmark — the production frame, the side-by-side ratio
 //! against the thesis's own method, and how the cost scales. Prints a report; BENCHMARKS.md
 //! records its numbers.
 
@@ -23,13 +23,13 @@ pub struct BenchArgs {
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
     /// Ocean grids (N for N×N cells, 2N² triangles) of the side-by-side ratio, each at
-    /// 320×180: 64 is the issue's example, 256 the production frame's own surface (its brute
-    /// force takes about eight minutes here).
+    /// 320×180: 64 is a small surface, 256 the production frame's own (its brute force takes
+    /// minutes; BENCHMARKS.md gives measured times).
     #[arg(long, value_delimiter = ',', default_value = "64,128,256")]
     pub grids: Vec<usize>,
 }
 
-/// The production frame of issue 4, as overrides of the default scene.
+/// The production frame (BENCHMARKS.md), as overrides of the default scene.
 fn production(model: &str, width: usize, height: usize) -> Vec<String> {
     let mut o = vec![
         "surface.ocean.resolution=256".to_string(),

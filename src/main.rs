@@ -2,6 +2,7 @@
 //! here; the library (crates/sunshaft) does the work and returns typed errors.
 
 mod bench_cmd;
+mod interrupt;
 mod ocean_cmd;
 mod render_cmd;
 

@@ -5,7 +5,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use sunshaft::output::{atomic, exr, png};
-use sunshaft::scene::{Scene, file};
+use sunshaft::scene::{Model, Scene, file, reach};
 
 /// Render a scene to an OpenEXR image (linear float RGBA) and a PNG preview.
 ///
@@ -37,10 +37,26 @@ pub struct RenderArgs {
     /// No progress bar or summary.
     #[arg(short, long)]
     pub quiet: bool,
+    /// Frame ranges are not supported yet: accepted here only to say so (one frame per run;
+    /// animate with `--set surface.ocean.time=...` or an OBJ per frame).
+    #[arg(long, hide = true, value_name = "RANGE", num_args = 0..=1, allow_hyphen_values = true)]
+    pub frames: Option<Option<String>>,
 }
 
 pub fn run(args: RenderArgs) -> Result<()> {
     let start = Instant::now();
+    if let Some(range) = &args.frames {
+        anyhow::bail!(
+            "--frames{}: frame ranges are not supported yet; `sunshaft render` renders one frame per run \
+             (for an animation, run it once per frame with `--set surface.ocean.time=SECONDS` or \
+             `--set surface.obj=sea.NNNN.obj`, and `-o` naming the frame)",
+            range.as_deref().map(|r| format!(" {r}")).unwrap_or_default()
+        );
+    }
+    check_extension(&args.output, "exr", "-o")?;
+    if let Some(p) = &args.png {
+        check_extension(p, "png", "--png")?;
+    }
     let desc = match &args.scene {
         Some(path) => file::load_scene(path, &args.set)?,
         None => file::default_scene(&args.set)?,
@@ -63,49 +79,82 @@ pub fn run(args: RenderArgs) -> Result<()> {
     }
     let threads = args.threads.unwrap_or(desc.render.threads);
 
+    let bar = progress_bar();
+    crate::interrupt::install(bar.clone())?;
     let scene = Scene::load(desc)?;
     for w in &scene.warnings {
         eprintln!("sunshaft: warning: {w}");
     }
     let prepared = start.elapsed();
 
-    let bar = if args.quiet {
-        ProgressBar::hidden()
-    } else {
-        let bar = ProgressBar::with_draw_target(
-            Some((scene.camera.width * scene.camera.height) as u64),
-            ProgressDrawTarget::stderr(),
-        );
-        bar.set_style(
-            ProgressStyle::with_template("{spinner} rendering [{bar:40}] {percent:>3}% {elapsed_precise} (eta {eta})")
-                .expect("the template is valid")
-                .progress_chars("=> "),
-        );
-        bar
-    };
+    bar.set_length((scene.camera.width * scene.camera.height) as u64);
+    if !args.quiet {
+        bar.set_draw_target(ProgressDrawTarget::stderr());
+    }
     let image = sunshaft::render::render(&scene, threads, &|done, _| bar.set_position(done as u64))?;
     bar.finish_and_clear();
     let rendered = start.elapsed();
+    if let Some(w) = reach::dark_image(&scene, &image) {
+        eprintln!("sunshaft: warning: {w}");
+    }
 
-    exr::write_exr(&args.output, &image).with_context(|| format!("writing {}", args.output.display()))?;
+    let exr_name = args.output.display().to_string();
+    let png_name = png_path.as_deref().map(|p| p.display().to_string());
+    crate::interrupt::begin_writing();
+    exr::write_exr(&args.output, &image).with_context(|| format!("writing {exr_name}"))?;
+    crate::interrupt::after_write(std::slice::from_ref(&exr_name), png_name.as_slice());
     if let Some(p) = &png_path {
         png::write_png(p, &image, &png::Preview { exposure: args.exposure })
             .with_context(|| format!("writing {}", p.display()))?;
+        crate::interrupt::after_write(&[exr_name.clone(), p.display().to_string()], &[]);
     }
     if !args.quiet {
+        let surface = scene.surface_bounds.as_ref().map(reach::describe_surface).unwrap_or_default();
+        eprintln!("sunshaft: surface {} triangles, {surface}; {} beams", scene.triangles, scene.beams.len());
+        if scene.desc.water.model == Model::Thesis {
+            eprintln!("sunshaft: note: {THESIS_NOTE}");
+        }
         eprintln!(
-            "sunshaft: {}×{} px, {} triangles, {} beams; prepared in {:.2} s, rendered in {:.2} s; wrote {}{}",
+            "sunshaft: {}×{} px; prepared in {:.2} s, rendered in {:.2} s; wrote {exr_name}{}",
             scene.camera.width,
             scene.camera.height,
-            scene.triangles,
-            scene.beams.len(),
             prepared.as_secs_f64(),
             (rendered - prepared).as_secs_f64(),
-            args.output.display(),
-            png_path.as_deref().map(|p: &Path| format!(" and {}", p.display())).unwrap_or_default(),
+            png_name.map(|p| format!(" and {p}")).unwrap_or_default(),
         );
     }
     Ok(())
+}
+
+/// What the render summary says of `water.model = "thesis"`.
+const THESIS_NOTE: &str = "water.model = \"thesis\" (eq. 3.6 as written, with the thesis's attenuation) looks \
+     orange and brightens with depth; the thesis's film graded its colour in comp";
+
+/// The render's progress bar, hidden until the render starts (then drawn on stderr, unless
+/// --quiet; indicatif draws nothing where stderr is not a terminal).
+fn progress_bar() -> ProgressBar {
+    let bar = ProgressBar::with_draw_target(Some(0), ProgressDrawTarget::hidden());
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} rendering [{bar:40}] {percent:>3}% {elapsed_precise} (eta {eta})")
+            .expect("the template is valid")
+            .progress_chars("=> "),
+    );
+    bar
+}
+
+/// Refuses an output whose file name does not end in `.EXTENSION` (any case): `-o shexr` would
+/// write an EXR named `shexr`, `-o x.tif` one named `x.tif`.
+fn check_extension(path: &Path, extension: &str, option: &str) -> Result<()> {
+    let found = path.extension().and_then(|e| e.to_str());
+    if found.is_some_and(|e| e.eq_ignore_ascii_case(extension)) {
+        return Ok(());
+    }
+    let what = if extension == "exr" { "an OpenEXR image" } else { "a PNG preview" };
+    let found = found.map(|e| format!("`.{e}`")).unwrap_or_else(|| "no extension".to_string());
+    anyhow::bail!(
+        "{option} {}: {option} writes {what}, so its name must end in .{extension} (found {found})",
+        path.display()
+    )
 }
 
 /// Whether two output paths name the same file: the same file name in the same folder (the

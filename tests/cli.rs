@@ -4,263 +4,9 @@
 //! Every render here is tiny (32×18 px over a small surface), so the whole file runs in a few
 //! seconds.
 
-use std::fmt::Write as _;
-use std::fs::File;
-use std::path::{Path, PathBuf};
-use std::process::{Command, ExitStatus, Stdio};
-use std::time::{Duration, Instant};
+mod common;
 
-// ---------------------------------------------------------------------------------------------
-// Helpers
-// ---------------------------------------------------------------------------------------------
-
-/// The image size every test renders at.
-const WIDTH: usize = 32;
-const HEIGHT: usize = 18;
-
-/// `--set` overrides for a tiny image.
-const TINY: &[&str] = &["--set", "camera.width=32", "--set", "camera.height=18"];
-
-/// `--set` overrides for a small procedural surface (only for scenes with `[surface.waves]`).
-const SMALL_WAVES: &[&str] = &["--set", "surface.waves.resolution=24", "--set", "surface.waves.size=20"];
-
-/// A small FFT ocean (the default scene's surface, and the example's).
-const SMALL_OCEAN: &[&str] = &["--set", "surface.ocean.resolution=16", "--set", "surface.ocean.tiles=[1, 1]"];
-
-/// The first bytes of every PNG file.
-const PNG_SIGNATURE: &[u8] = b"\x89PNG\r\n\x1a\n";
-
-/// The first bytes of every OpenEXR file.
-const EXR_MAGIC: &[u8] = &[0x76, 0x2f, 0x31, 0x01];
-
-/// A command running the `sunshaft` binary in `dir`.
-fn sunshaft(dir: &Path) -> Command {
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_sunshaft"));
-    cmd.current_dir(dir);
-    cmd
-}
-
-/// What a run printed, with its status.
-struct Run {
-    status: ExitStatus,
-    stdout: String,
-    stderr: String,
-}
-
-impl Run {
-    fn describe(&self) -> String {
-        format!("status: {}\n--- stdout ---\n{}\n--- stderr ---\n{}", self.status, self.stdout, self.stderr)
-    }
-
-    /// Asserts a successful run (exit code 0, no panic).
-    fn success(self) -> Self {
-        assert!(self.status.success(), "expected success\n{}", self.describe());
-        assert!(!self.stderr.contains("panicked"), "{}", self.describe());
-        self
-    }
-
-    /// Asserts a failed run: exit code 1 (not 0, not clap's 2, not a panic's 101), one
-    /// `sunshaft: error:` line on stderr containing each of `parts`.
-    fn failure(self, parts: &[&str]) -> Self {
-        assert_eq!(self.status.code(), Some(1), "expected exit code 1\n{}", self.describe());
-        assert!(!self.stderr.contains("panicked"), "{}", self.describe());
-        let errors: Vec<&str> = self.stderr.lines().filter(|l| l.starts_with("sunshaft: error:")).collect();
-        assert_eq!(errors.len(), 1, "expected one `sunshaft: error:` line\n{}", self.describe());
-        for part in parts {
-            assert!(errors[0].contains(part), "the error lacks `{part}`\n{}", self.describe());
-        }
-        self
-    }
-}
-
-/// How long any run may take before it is killed and the test fails.
-const DEADLINE: Duration = Duration::from_secs(60);
-
-/// Runs `cmd` with `args` and collects what it printed, killing it after `deadline`.
-/// stdout and stderr go to files in a separate temporary folder (never in the folder under
-/// test, and no pipe can fill up while we wait).
-fn run_with_deadline(mut cmd: Command, args: &[&str], deadline: Duration) -> Run {
-    let logs = tempdir();
-    let (out_path, err_path) = (logs.path().join("stdout"), logs.path().join("stderr"));
-    let start = Instant::now();
-    let mut child = cmd
-        .args(args)
-        .stdin(Stdio::null())
-        .stdout(File::create(&out_path).unwrap())
-        .stderr(File::create(&err_path).unwrap())
-        .spawn()
-        .expect("the sunshaft binary runs");
-    let status = loop {
-        if let Some(status) = child.try_wait().unwrap() {
-            break status;
-        }
-        if start.elapsed() > deadline {
-            child.kill().unwrap();
-            child.wait().unwrap();
-            let stderr = std::fs::read_to_string(&err_path).unwrap_or_default();
-            panic!("`sunshaft {}` still ran after {deadline:?}; killed it\nstderr: {stderr}", args.join(" "));
-        }
-        std::thread::sleep(Duration::from_millis(5));
-    };
-    let stdout = String::from_utf8_lossy(&std::fs::read(&out_path).unwrap()).into_owned();
-    let stderr = String::from_utf8_lossy(&std::fs::read(&err_path).unwrap()).into_owned();
-    Run { status, stdout, stderr }
-}
-
-fn run(cmd: Command, args: &[&str]) -> Run {
-    run_with_deadline(cmd, args, DEADLINE)
-}
-
-/// Runs `sunshaft ARGS...` in `dir`.
-fn sunshaft_in(dir: &Path, args: &[&str]) -> Run {
-    run(sunshaft(dir), args)
-}
-
-/// `parts...` concatenated into one argument list.
-fn args<'a>(parts: &[&[&'a str]]) -> Vec<&'a str> {
-    parts.iter().flat_map(|p| p.iter().copied()).collect()
-}
-
-/// The names in `dir`, sorted (hidden files included: leftover temporaries start with `.`).
-fn names_in(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> =
-        std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
-    names.sort();
-    names
-}
-
-/// Asserts that `dir` holds exactly the files `expected` (in any order).
-fn assert_files(dir: &Path, expected: &[&str]) {
-    let mut expected: Vec<String> = expected.iter().map(|s| s.to_string()).collect();
-    expected.sort();
-    assert_eq!(names_in(dir), expected, "the files in {}", dir.display());
-}
-
-fn tempdir() -> tempfile::TempDir {
-    tempfile::tempdir().expect("a temporary folder")
-}
-
-/// A decoded EXR: size and RGBA pixels, row-major.
-struct Exr {
-    width: usize,
-    height: usize,
-    pixels: Vec<[f32; 4]>,
-}
-
-fn read_exr(path: &Path) -> Exr {
-    let image = exr::prelude::read_first_rgba_layer_from_file(
-        path,
-        |size, _| Exr { width: size.width(), height: size.height(), pixels: vec![[f32::NAN; 4]; size.area()] },
-        |image: &mut Exr, pos, (r, g, b, a): (f32, f32, f32, f32)| {
-            let w = image.width;
-            image.pixels[pos.y() * w + pos.x()] = [r, g, b, a];
-        },
-    )
-    .unwrap_or_else(|e| panic!("{} does not read back as an RGBA EXR: {e}", path.display()));
-    image.layer_data.channel_data.pixels
-}
-
-/// Checks an EXR render: `width`×`height`, linear RGB finite and ≥ 0, A = 0 (additive light),
-/// and some light in it.
-fn check_exr(path: &Path, width: usize, height: usize) -> Exr {
-    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    assert!(bytes.starts_with(EXR_MAGIC), "{} is not an OpenEXR file", path.display());
-    let image = read_exr(path);
-    assert_eq!((image.width, image.height), (width, height), "{}", path.display());
-    assert_eq!(image.pixels.len(), width * height);
-    for (i, p) in image.pixels.iter().enumerate() {
-        assert!(p.iter().all(|c| c.is_finite()), "pixel {i} is not finite: {p:?}");
-        assert!(p[..3].iter().all(|&c| c >= 0.0), "pixel {i} is negative: {p:?}");
-        assert_eq!(p[3], 0.0, "pixel {i}: alpha must be 0 (additive light): {p:?}");
-    }
-    let max = image.pixels.iter().flat_map(|p| p[..3].iter().copied()).fold(0.0f32, f32::max);
-    assert!(max > 0.0, "{} is black: no god rays", path.display());
-    image
-}
-
-/// Checks a PNG file: the signature and the size in its IHDR chunk.
-fn check_png(path: &Path, width: usize, height: usize) {
-    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    assert!(bytes.starts_with(PNG_SIGNATURE), "{} is not a PNG file", path.display());
-    assert!(bytes.len() > 33, "{} is too short", path.display());
-    assert_eq!(&bytes[12..16], b"IHDR", "{}", path.display());
-    let w = u32::from_be_bytes(bytes[16..20].try_into().unwrap()) as usize;
-    let h = u32::from_be_bytes(bytes[20..24].try_into().unwrap()) as usize;
-    assert_eq!((w, h), (width, height), "{}", path.display());
-}
-
-/// The lines of an OBJ surface: an `n`×`n`-cell wavy grid over x, z ∈ [−6, 6] at y ≈ 0
-/// (y = 0.05·sin x·cos z), with `v` and `vn` per grid point and 2n² faces `f a//a b//b c//c`.
-fn grid_obj_lines(n: usize) -> Vec<String> {
-    let mut lines = vec!["# a wavy test sea".to_string(), "o sea".to_string()];
-    for j in 0..=n {
-        for i in 0..=n {
-            let x = -6.0 + 12.0 * i as f64 / n as f64;
-            let z = -6.0 + 12.0 * j as f64 / n as f64;
-            let y = 0.05 * x.sin() * z.cos();
-            // The normal of y = f(x, z) is (−∂f/∂x, 1, −∂f/∂z).
-            let (nx, nz) = (-0.05 * x.cos() * z.cos(), 0.05 * x.sin() * z.sin());
-            lines.push(format!("v {x:.6} {y:.6} {z:.6}"));
-            lines.push(format!("vn {nx:.6} 1 {nz:.6}"));
-        }
-    }
-    for j in 0..n {
-        for i in 0..n {
-            let a = j * (n + 1) + i + 1;
-            let (b, c, d) = (a + 1, a + n + 1, a + n + 2);
-            lines.push(format!("f {a}//{a} {c}//{c} {b}//{b}"));
-            lines.push(format!("f {b}//{b} {c}//{c} {d}//{d}"));
-        }
-    }
-    lines
-}
-
-/// The grid OBJ's text (12×12 cells), each line ended by `\n`.
-fn grid_obj() -> String {
-    join_lines(&grid_obj_lines(12))
-}
-
-fn join_lines(lines: &[String]) -> String {
-    lines.iter().fold(String::new(), |mut s, l| {
-        writeln!(s, "{l}").unwrap();
-        s
-    })
-}
-
-/// A scene over the OBJ `obj` (a path as written in the file), the camera 3 m down looking
-/// forward and up into the shafts, at the tiny size.
-fn obj_scene(obj: &str) -> String {
-    format!(
-        "# a test scene\n\
-         [camera]\n\
-         position = [0, -3, 0]\n\
-         look_at = [0, -1, -5]\n\
-         width = {WIDTH}\n\
-         height = {HEIGHT}\n\
-         \n\
-         [surface]\n\
-         obj = \"{obj}\"\n"
-    )
-}
-
-/// A scene over small procedural waves at the tiny size, with `camera` lines added to
-/// `[camera]`.
-fn waves_scene(camera: &str) -> String {
-    format!(
-        "[camera]\nwidth = {WIDTH}\nheight = {HEIGHT}\n{camera}\n\n\
-         [surface.waves]\nresolution = 24\nsize = 20\n"
-    )
-}
-
-/// Writes `scene.toml` (and `sea.obj`, if given) into `dir`; returns the scene's path.
-fn write_scene(dir: &Path, scene: &str, obj: Option<&str>) -> PathBuf {
-    let path = dir.join("scene.toml");
-    std::fs::write(&path, scene).unwrap();
-    if let Some(obj) = obj {
-        std::fs::write(dir.join("sea.obj"), obj).unwrap();
-    }
-    path
-}
+use common::*;
 
 // ---------------------------------------------------------------------------------------------
 // Rendering
@@ -497,19 +243,22 @@ fn missing_obj_names_path() {
 #[test]
 fn wrong_type_names_key() {
     let scene = "[camera]\nwidth = \"wide\"\nheight = 18\n\n[surface.waves]\nresolution = 24\nsize = 20\n";
-    assert_render_fails(scene, None, &[], &["scene.toml", "camera.width", "\"wide\""]);
+    assert_render_fails(scene, None, &[], &["scene.toml:2:1: camera.width:", "\"wide\""]);
 }
 
 #[test]
 fn unknown_key_names_key_and_suggests() {
     let scene = waves_scene("fovv = 40");
-    assert_render_fails(&scene, None, &[], &["scene.toml", "camera.fovv", "vertical_fov_deg"]);
+    assert_render_fails(&scene, None, &[], &["scene.toml:4:1: camera.fovv: unknown key", "vertical_fov_deg"]);
+    // A key in a table further down, indented: its own line and column.
+    let scene = format!("{}  amplitud = 0.2\n", waves_scene(""));
+    assert_render_fails(&scene, None, &[], &["scene.toml:9:3: surface.waves.amplitud", "`amplitude`"]);
 }
 
 #[test]
 fn toml_syntax_error_names_file_and_line() {
     let scene = "[camera]\nwidth = 32\nheight = = 18\n[surface.waves]\n";
-    assert_render_fails(scene, None, &[], &["scene.toml", "line 3"]);
+    assert_render_fails(scene, None, &[], &["scene.toml:3:10: <syntax>:"]);
 }
 
 #[test]
@@ -518,11 +267,6 @@ fn camera_above_the_surface() {
     let run = assert_render_fails(&scene, None, &[], &["camera.position", "above the water surface"]);
     assert!(run.stderr.contains("under water"), "{}", run.describe());
 }
-
-/// A huge image: rendering it takes minutes, so a run that must fail before rendering gets
-/// [`BEFORE_RENDERING`] before it is killed.
-const HUGE: &[&str] = &["--set", "camera.width=4000", "--set", "camera.height=3000"];
-const BEFORE_RENDERING: Duration = Duration::from_secs(5);
 
 /// An output that cannot be written fails before rendering, even for a huge image.
 #[test]
@@ -599,10 +343,10 @@ fn malformed_set_names_the_override() {
     let cases: &[(&[&str], &[&str])] = &[
         (&["--set", "camera.width"], &["--set", "camera.width", "="]),
         (&["--set", "=3"], &["--set", "=3"]),
-        (&["--set", "camera.width=0"], &["--set", "camera.width", "0"]),
-        (&["--set", "camera.width=wide"], &["camera.width", "wide"]),
-        (&["--set", "camera.fovv=40"], &["camera.fovv", "vertical_fov_deg"]),
-        (&["--set", "water.model=nonsense"], &["water.model", "nonsense"]),
+        (&["--set", "camera.width=0"], &["--set camera.width=0: camera.width: must be in [1, 65536]"]),
+        (&["--set", "camera.width=wide"], &["--set camera.width=wide: camera.width:", "wide"]),
+        (&["--set", "camera.fovv=40"], &["--set camera.fovv=40: camera.fovv:", "vertical_fov_deg"]),
+        (&["--set", "water.model=nonsense"], &["--set water.model=nonsense: water.model:", "nonsense"]),
     ];
     for (set, parts) in cases {
         sunshaft_in(dir.path(), &args(&[&["render", "-o", "out.exr"], TINY, set])).failure(parts);

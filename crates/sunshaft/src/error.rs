@@ -3,6 +3,13 @@
 
 use std::path::PathBuf;
 
+/// A 1-based line and column (the column in characters) in a text file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Location {
+    pub line: usize,
+    pub column: usize,
+}
+
 /// Everything that can go wrong in the library. The binary wraps it with `anyhow`.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
@@ -14,9 +21,13 @@ pub enum Error {
     #[error("{}:{line}: {msg}", path.display())]
     Obj { path: PathBuf, line: usize, msg: String },
 
-    /// A scene-file problem at a key, e.g. `scene.toml: camera.width: expected an integer`.
-    #[error("{origin}: {key}: {msg}")]
-    Scene { origin: String, key: String, msg: String },
+    /// A scene-file problem at a key, e.g. `scene.toml:7:1: camera.width: expected an
+    /// integer`: the file (or `--set KEY=VALUE`), the line and column where the key is written
+    /// (when it is written there), the dotted key (empty when the problem is not about one
+    /// key) and what is wrong.
+    #[error("{origin}{}: {}{msg}", at.map(|l| format!(":{}:{}", l.line, l.column)).unwrap_or_default(),
+            if key.is_empty() { String::new() } else { format!("{key}: ") })]
+    Scene { origin: String, at: Option<Location>, key: String, msg: String },
 
     /// A scene that parsed but cannot be rendered (e.g. the camera above the surface).
     #[error("invalid scene: {0}")]
@@ -30,7 +41,12 @@ pub enum Error {
 impl Error {
     /// A scene-file error at `key` in `origin` (usually the file name).
     pub fn scene(origin: &str, key: &str, msg: impl Into<String>) -> Self {
-        Error::Scene { origin: origin.to_string(), key: key.to_string(), msg: msg.into() }
+        Error::Scene { origin: origin.to_string(), at: None, key: key.to_string(), msg: msg.into() }
+    }
+
+    /// A scene-file error at `key`, written at `at` in `origin`.
+    pub fn scene_at(origin: &str, at: Option<Location>, key: &str, msg: impl Into<String>) -> Self {
+        Error::Scene { origin: origin.to_string(), at, key: key.to_string(), msg: msg.into() }
     }
 
     /// An I/O error on `path`.

@@ -11,6 +11,7 @@
 //! y = 0, lengths in metres, coefficients in 1/m, colours as linear RGB.
 
 mod keys;
+mod spans;
 #[cfg(test)]
 mod tests;
 
@@ -19,6 +20,7 @@ use crate::surface::ocean::{OceanDesc, Spectrum};
 use crate::{Error, Result};
 use glam::DVec3;
 use keys::{Bound, Ctx, Section, describe};
+use spans::{LineIndex, Spans};
 use std::path::Path;
 use toml::{Table, Value};
 
@@ -27,19 +29,17 @@ use toml::{Table, Value};
 /// as [`default_scene`].
 pub const EXAMPLE_SCENE: &str = include_str!("example.toml");
 
-/// The scene `sunshaft render` renders without a scene file: every key at its default and the
-/// procedural wave surface with its default settings. (The defaults themselves live in the
-/// readers below, in one place.)
+/// The scene `sunshaft render` renders without a scene file: every key at its default, over
+/// the FFT ocean with its defaults but tiled 2×2 (64 m of sea, wider than the camera sees).
+/// (The defaults themselves live in the readers below, in one place.)
 const DEFAULT_SCENE: &str = "\
-# The default scene: everything at its default, over an FFT ocean.
+# The default scene: everything at its default, over an FFT ocean tiled 2×2.
 [surface.ocean]
+tiles = [2, 2]
 ";
 
 /// The origin named in errors about the default scene.
 const DEFAULT_ORIGIN: &str = "<default scene>";
-
-/// The origin named in errors about malformed `--set` overrides and keys they assigned.
-const SET_ORIGIN: &str = "--set";
 
 /// Parses scene-file text. `origin` names the file in errors; `base_dir` resolves relative paths
 /// (`surface.obj`); `overrides` are `key=value` strings from `--set`, applied before validation.
@@ -74,36 +74,33 @@ fn parse(text: &str, origin: &str, base_dir: &Path, overrides: &[String], replac
     if replace_surface && let Some(Value::Table(surface)) = table.get_mut("surface") {
         let set_by_override = |variant: &str| {
             let key = format!("surface.{variant}");
-            overridden.iter().any(|o| *o == key || o.starts_with(&format!("{key}.")))
+            overridden.iter().any(|(o, _)| *o == key || o.starts_with(&format!("{key}.")))
         };
         if SURFACE_KEYS.iter().any(|v| set_by_override(v)) {
             surface.retain(|k, _| !SURFACE_KEYS.contains(&k) || set_by_override(k));
         }
     }
-    let ctx = Ctx { file: origin, overridden: &overridden, all_keys: ALL_KEYS };
+    let spans = Spans::of(text);
+    let ctx = Ctx { file: origin, spans: &spans, overridden: &overridden, all_keys: ALL_KEYS };
     scene(&ctx, &table, base_dir)
 }
 
-/// A TOML syntax error, reported at key `<syntax>` with its line and column.
+/// A TOML syntax error, reported at its line and column (`scene.toml:3:7: <syntax>: ...`).
 fn syntax_error(origin: &str, text: &str, e: &toml::de::Error) -> Error {
     let message = e.message().trim().replace('\n', "; ");
-    let Some(span) = e.span() else {
-        return Error::scene(origin, "<syntax>", message);
-    };
-    let before = text.as_bytes().get(..span.start).unwrap_or(text.as_bytes());
-    let line = 1 + before.iter().filter(|&&b| b == b'\n').count();
-    let line_start = before.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
-    let column = 1 + String::from_utf8_lossy(&before[line_start..]).chars().count();
-    Error::scene(origin, "<syntax>", format!("line {line}, column {column}: {message}"))
+    let at = e.span().map(|span| LineIndex::new(text).locate(span.start));
+    Error::scene_at(origin, at, "<syntax>", message)
 }
 
 /// Writes one `--set section.key=value` override onto `root`, creating tables as needed, and
-/// appends to `written` the dotted keys it assigned or created (errors there report `--set`).
+/// appends to `written` the dotted keys it assigned or created, each with the override's text
+/// (errors there report `--set section.key=value`).
 /// The value is read as a TOML value (`320`, `[1, 0.9, 0.8]`, `"x"`, `true`); text that is not
 /// one is taken as a plain string, so `water.model=thesis` needs no quotes.
-fn apply_override(root: &mut Table, text: &str, written: &mut Vec<String>) -> Result<()> {
+fn apply_override(root: &mut Table, text: &str, written: &mut Vec<(String, String)>) -> Result<()> {
     const USAGE: &str = "expected `section.key=value`, e.g. `camera.width=320`";
-    let malformed = |why: &str| Error::scene(SET_ORIGIN, text, format!("{why}: {USAGE}"));
+    let origin = format!("--set {text}");
+    let malformed = |why: &str| Error::scene(&origin, "", format!("{why}: {USAGE}"));
     let Some((key, raw)) = text.split_once('=') else {
         return Err(malformed("no `=`"));
     };
@@ -121,19 +118,19 @@ fn apply_override(root: &mut Table, text: &str, written: &mut Vec<String>) -> Re
     for (i, part) in parents.iter().enumerate() {
         let path = parts[..=i].join(".");
         if !table.contains_key(*part) {
-            written.push(path.clone());
+            written.push((path.clone(), text.to_string()));
         }
         let entry = table.entry(part.to_string()).or_insert_with(|| Value::Table(Table::new()));
         table = match entry {
             Value::Table(t) => t,
             other => {
                 let msg = format!("cannot set `{}`: `{path}` is {}, not a table", parts.join("."), describe(other));
-                return Err(Error::scene(SET_ORIGIN, text, msg));
+                return Err(Error::scene(&origin, "", msg));
             }
         };
     }
     table.insert(last.to_string(), override_value(raw.trim()));
-    written.push(parts.join("."));
+    written.push((parts.join("."), text.to_string()));
     Ok(())
 }
 
@@ -419,8 +416,9 @@ fn ocean(s: &Section) -> Result<OceanDesc> {
     // 2π/T). Default: none.
     let loop_seconds = s.opt_float("loop_seconds", Bound::Gt(0.0))?;
     // `tiles`: [nx, nz], how often the periodic patch repeats along x and z (integers ≥ 1),
-    // without a seam. Default [2, 2].
-    let tiles = int_pair(s, "tiles", [2, 2])?;
+    // without a seam. Default [1, 1]: one patch, 2N² triangles (the default scene sets
+    // [2, 2]).
+    let tiles = int_pair(s, "tiles", [1, 1])?;
     // `amplitude_scale`: multiplier on the wave heights (≥ 0). Default 1.
     let amplitude_scale = s.float("amplitude_scale", 1.0, Bound::Ge(0.0))?;
     let desc = OceanDesc {
@@ -440,8 +438,12 @@ fn ocean(s: &Section) -> Result<OceanDesc> {
         tiles,
         amplitude_scale,
     };
-    // The remaining checks (a power of two, the mesh size) name their key too.
-    crate::surface::ocean::validate(&desc, s.ctx().origin("surface.ocean"))?;
+    // The remaining checks (a power of two, the mesh size) name their key too; reported here
+    // at its line or its override.
+    match crate::surface::ocean::validate(&desc, "") {
+        Err(Error::Scene { key, msg, .. }) => return Err(s.ctx().err(&key, msg)),
+        other => other?,
+    }
     Ok(desc)
 }
 

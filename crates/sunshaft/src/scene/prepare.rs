@@ -2,6 +2,7 @@
 //! derived constant (σt, the cut-offs), computed once.
 
 use super::camera::Camera;
+use super::reach::Bounds;
 use super::{Model, SceneDesc, SurfaceDesc};
 use crate::accel::Accel;
 use crate::beam::intersect::{Ray, SideMethod};
@@ -45,6 +46,10 @@ pub struct Scene {
     pub warnings: Vec<String>,
     /// Triangles in the mesh.
     pub triangles: usize,
+    /// The surface mesh's extent, and the box holding every beam ([`reach`](super::reach));
+    /// `None` for an empty mesh or no beams.
+    pub surface_bounds: Option<Bounds>,
+    pub beam_bounds: Option<Bounds>,
     /// Seconds spent building the beams and the finder (for the benchmarks).
     pub build_seconds: (f64, f64),
 }
@@ -142,7 +147,8 @@ impl Scene {
         let camera_inside = (cam.near == 0.0)
             .then(|| built.beams.par_iter().map(|b| b.preimages(cam.position).iter().next().is_some()).collect());
         let views = built.beams.par_iter().map(|b| Viewed::new(b, cam.position)).collect();
-        Ok(Scene {
+        let beam_bounds = Bounds::of_beams(&built.beams);
+        let mut scene = Scene {
             camera_inside,
             views,
             camera,
@@ -155,9 +161,15 @@ impl Scene {
             view_floor: floor,
             warnings,
             triangles: mesh.triangles.len(),
+            surface_bounds: Bounds::of(mesh.positions.iter().copied()),
+            beam_bounds,
             build_seconds: (beams_seconds, accel_seconds),
             desc,
-        })
+        };
+        if let Some(w) = super::reach::unreachable(&scene) {
+            scene.warnings.push(w);
+        }
+        Ok(scene)
     }
 
     /// The view ray from the camera in unit direction `dir`: from `near` to the floor, the

@@ -2,40 +2,53 @@
 //! dotted key: unknown keys (with a "did you mean" suggestion), wrong types and out-of-range
 //! values. The scene's sections themselves are walked in [`super`].
 
+use super::spans::Spans;
 use crate::{Error, Result};
 use glam::DVec3;
 use toml::{Table, Value};
 
 /// Where errors are reported: the scene's origin (the file name as given, or
-/// `"<default scene>"`), except for keys that a `--set` override wrote, which report `"--set"`.
+/// `"<default scene>"`) at the line and column where the key is written, except for keys that a
+/// `--set` override wrote, which report that override (`--set camera.width=wide`).
 pub(super) struct Ctx<'a> {
     pub file: &'a str,
-    /// The dotted keys that `--set` overrides assigned.
-    pub overridden: &'a [String],
+    /// Where each key of the file is written.
+    pub spans: &'a Spans,
+    /// The dotted keys that `--set` overrides assigned, each with the override's text.
+    pub overridden: &'a [(String, String)],
     /// Every section's path and valid keys, for the hint "it belongs in another section".
     pub all_keys: &'a [(&'a str, &'a [&'a str])],
 }
 
 impl Ctx<'_> {
-    /// `"--set"` if `key` (or a table above it) was assigned by an override, else the file.
-    pub fn origin(&self, key: &str) -> &str {
-        let overridden = self
-            .overridden
-            .iter()
-            .any(|o| key == o || (key.starts_with(o.as_str()) && key[o.len()..].starts_with('.')));
-        if overridden { "--set" } else { self.file }
+    /// The override that assigned `key`, or else created the table nearest above it, if one
+    /// did; of several that set the same key, the last (its value is the one kept).
+    fn override_of(&self, key: &str) -> Option<&str> {
+        let covers = |o: &str| key == o || (key.starts_with(o) && key[o.len()..].starts_with('.'));
+        let mut best: Option<&(String, String)> = None;
+        for entry in self.overridden.iter().filter(|(o, _)| covers(o)) {
+            if best.is_none_or(|b| entry.0.len() >= b.0.len()) {
+                best = Some(entry);
+            }
+        }
+        best.map(|(_, text)| text.as_str())
     }
 
-    /// An error at `key`.
+    /// An error at `key`, with the line and column where the file writes it.
     pub fn err(&self, key: &str, msg: impl Into<String>) -> Error {
-        Error::scene(self.origin(key), key, msg)
+        match self.override_of(key) {
+            Some(text) => Error::scene(&format!("--set {text}"), key, msg),
+            None => Error::scene_at(self.file, self.spans.get(key), key, msg),
+        }
     }
 
-    /// An error reported at `key` about several keys: its origin is `"--set"` if any of
-    /// `involved` came from an override.
+    /// An error reported at `key` about several keys: at the first of `involved` that an
+    /// override assigned, if any, else at `key` in the file.
     pub fn err_among(&self, key: &str, involved: &[String], msg: impl Into<String>) -> Error {
-        let origin = involved.iter().map(|k| self.origin(k)).find(|o| *o == "--set");
-        Error::scene(origin.unwrap_or(self.file), key, msg)
+        match involved.iter().find_map(|k| self.override_of(k)) {
+            Some(text) => Error::scene(&format!("--set {text}"), key, msg),
+            None => self.err(key, msg),
+        }
     }
 }
 

@@ -106,7 +106,10 @@ fn default_scene_is_an_fft_ocean() {
         tiles: [2, 2],
         amplitude_scale: 1.0,
     };
-    assert_eq!(d.surface, SurfaceDesc::Ocean(want));
+    assert_eq!(d.surface, SurfaceDesc::Ocean(want.clone()));
+    // In a scene file, `[surface.ocean]` alone is one patch: `resolution = 256` means 256².
+    let d = parse("[surface.ocean]\nresolution = 256\n").unwrap();
+    assert_eq!(d.surface, SurfaceDesc::Ocean(OceanDesc { tiles: [1, 1], resolution: 256, ..want }));
 }
 
 #[test]
@@ -148,7 +151,7 @@ fn load_scene_resolves_against_the_file_folder() {
     let path = dir.path().join("s.toml");
     std::fs::write(&path, "[surface]\nobj = \"mesh/sea.obj\"\n[camera]\nwidth = \"wide\"\n").unwrap();
     let e = load_scene(&path, &[]).unwrap_err().to_string();
-    assert!(e.starts_with(&format!("{}: camera.width:", path.display())), "{e}");
+    assert!(e.starts_with(&format!("{}:4:1: camera.width:", path.display())), "{e}");
     std::fs::write(&path, OBJ).unwrap();
     let d = load_scene(&path, &["surface.obj=other.obj".to_string()]).unwrap();
     assert_eq!(d.surface, SurfaceDesc::Obj(dir.path().join("other.obj")));
@@ -164,7 +167,7 @@ fn unknown_keys_suggest_the_closest() {
     let e = error_at("camera", "fov = 3");
     assert!(e.contains("camera.fov: unknown key") && e.contains("`vertical_fov_deg`"), "{e}");
     let e = error(&format!("{OBJ}[camra]\nwidth = 3\n"));
-    assert!(e.contains("scene.toml: camra: unknown key (did you mean `camera`?)"), "{e}");
+    assert!(e.contains("scene.toml:3:2: camra: unknown key (did you mean `camera`?)"), "{e}");
     let e = error_at("sun", "elevation = 30");
     assert!(e.contains("sun.elevation: unknown key (did you mean `elevation_deg`?)"), "{e}");
     let e = error("[surface.waves]\nresolutoin = 3\n");
@@ -327,7 +330,7 @@ fn overrides() {
     assert_eq!(d.surface, SurfaceDesc::Obj(PathBuf::from("sea.obj")));
     let sets = ["surface.obj=sea.obj".to_string(), "surface.objj=1".to_string()];
     let e = default_scene(&sets).unwrap_err().to_string();
-    assert!(e.starts_with("--set: surface.objj: unknown key"), "{e}");
+    assert!(e.starts_with("--set surface.objj=1: surface.objj: unknown key"), "{e}");
     // A bare-string obj path resolves against the base dir.
     let d = parse_with("", &["surface.obj=waves/sea.obj"]).unwrap();
     assert_eq!(d.surface, SurfaceDesc::Obj(PathBuf::from("/scenes/waves/sea.obj")));
@@ -337,28 +340,34 @@ fn overrides() {
 fn override_errors() {
     let err = |sets: &[&str]| parse_with(OBJ, sets).unwrap_err().to_string();
     let e = err(&["camera.width"]);
-    assert!(e.starts_with("--set: camera.width: no `=`"), "{e}");
+    assert!(e.starts_with("--set camera.width: no `=`"), "{e}");
     let e = err(&["=3"]);
-    assert!(e.starts_with("--set: =3: empty key"), "{e}");
+    assert!(e.starts_with("--set =3: empty key"), "{e}");
     let e = err(&["camera..width=3"]);
-    assert!(e.starts_with("--set: camera..width=3: empty key component"), "{e}");
+    assert!(e.starts_with("--set camera..width=3: empty key component"), "{e}");
     let e = parse_with(&format!("{OBJ}[camera]\nwidth = 960\n"), &["camera.width.x=3"]);
     let e = e.unwrap_err().to_string();
     let want = "cannot set `camera.width.x`: `camera.width` is integer 960, not a table";
-    assert!(e.starts_with(&format!("--set: camera.width.x=3: {want}")), "{e}");
+    assert!(e.starts_with(&format!("--set camera.width.x=3: {want}")), "{e}");
     // An override that makes a table where the file had nothing: reported at --set.
     let e = err(&["camera.width.x=3"]);
-    assert!(e.starts_with("--set: camera.width: expected a positive integer, found a table"), "{e}");
+    assert!(e.starts_with("--set camera.width.x=3: camera.width: expected a positive integer, found a table"), "{e}");
     // Keys written by --set are validated like the file's, and reported as from --set.
     let e = err(&["camera.fovv=3"]);
-    assert!(e.starts_with("--set: camera.fovv: unknown key (did you mean `vertical_fov_deg`?)"), "{e}");
+    assert!(e.starts_with("--set camera.fovv=3: camera.fovv: unknown key (did you mean `vertical_fov_deg`?)"), "{e}");
     let e = err(&["camera.width=wide"]);
-    assert!(e.starts_with("--set: camera.width: expected a positive integer, found string \"wide\""), "{e}");
+    let want = "--set camera.width=wide: camera.width: expected a positive integer, found string \"wide\"";
+    assert!(e.starts_with(want), "{e}");
     let e = err(&["surface.waves.resolution=64"]);
-    assert!(e.starts_with("--set: surface: give exactly one surface"), "{e}");
+    assert!(e.starts_with("--set surface.waves.resolution=64: surface: give exactly one surface"), "{e}");
+    // Of several overrides, the one that wrote the key is named.
+    let e = err(&["camera.height=3", "camera.width=0", "render.threads=1"]);
+    assert!(e.starts_with("--set camera.width=0: camera.width: must be in [1, 65536]"), "{e}");
+    let e = err(&["camera.width=3", "camera.width=0"]);
+    assert!(e.starts_with("--set camera.width=0: camera.width:"), "{e}");
     // A key from the file is still reported at the file.
     let e = parse_with(&format!("{OBJ}[camera]\nwidth = 0\n"), &["camera.height=3"]).unwrap_err().to_string();
-    assert!(e.starts_with("scene.toml: camera.width:"), "{e}");
+    assert!(e.starts_with("scene.toml:4:1: camera.width:"), "{e}");
 }
 
 #[test]
@@ -376,9 +385,9 @@ fn override_values_are_toml_or_plain_strings() {
 #[test]
 fn syntax_errors_report_the_line() {
     let e = error("[camera]\nwidth = 3\nheight = = 4\n");
-    assert!(e.starts_with("scene.toml: <syntax>: line 3, column"), "{e}");
+    assert!(e.starts_with("scene.toml:3:10: <syntax>:"), "{e}");
     let e = error("[camera]\nwidth = 3\nwidth = 4\n");
-    assert!(e.contains("<syntax>: line 3"), "{e}");
+    assert!(e.starts_with("scene.toml:3:1: <syntax>:"), "{e}");
     let e = error("[camera]\n  ünï = = 1\n");
-    assert!(e.contains("<syntax>: line 2"), "{e}");
+    assert!(e.starts_with("scene.toml:2:9: <syntax>:"), "{e}");
 }

@@ -461,7 +461,7 @@ fn validation_names_the_key() {
     ];
     for (d, key, msg) in cases {
         match validate(&d, "scene.toml") {
-            Err(crate::Error::Scene { origin, key: k, msg: m }) => {
+            Err(crate::Error::Scene { origin, key: k, msg: m, .. }) => {
                 assert_eq!((origin.as_str(), k.as_str()), ("scene.toml", format!("surface.ocean.{key}").as_str()));
                 assert!(m.contains(msg), "{key}: `{m}` lacks `{msg}`");
             }

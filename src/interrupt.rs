@@ -1,0 +1,64 @@
+//! Ctrl-C (SIGINT, and SIGTERM and SIGHUP as a farm sends them) during `sunshaft render`:
+//! the user is told what was written, and the exit code is 130.
+//!
+//! Before the outputs are written, an interrupt ends the process at once: nothing was
+//! written (every output goes to a temporary name first, and none exists yet). While an
+//! output is being written, the interrupt waits for that write to finish (a file is never
+//! left half-written, nor a temporary behind), and the run then stops and names what it kept.
+//! One lock holds the phase, so a write never starts after the handler has decided to exit.
+
+use indicatif::ProgressBar;
+use std::sync::Mutex;
+
+/// The exit code of an interrupted run (128 + SIGINT, as a shell reports it).
+pub const EXIT_CODE: i32 = 130;
+
+/// Where the run is.
+enum Phase {
+    /// Preparing or rendering: nothing written yet. The bar is cleared before the message.
+    Working(ProgressBar),
+    /// Writing outputs; `interrupted` is set by a signal that came meanwhile.
+    Writing { interrupted: bool },
+}
+
+static PHASE: Mutex<Option<Phase>> = Mutex::new(None);
+
+/// Installs the handler for this run (once per process); `bar` is cleared on an interrupt.
+pub fn install(bar: ProgressBar) -> anyhow::Result<()> {
+    *lock() = Some(Phase::Working(bar));
+    ctrlc::set_handler(|| {
+        let mut phase = lock();
+        match phase.as_mut() {
+            Some(Phase::Writing { interrupted }) => *interrupted = true,
+            Some(Phase::Working(bar)) => {
+                bar.finish_and_clear();
+                eprintln!("sunshaft: interrupted: nothing written");
+                // The lock is held until the process ends: no write can begin.
+                std::process::exit(EXIT_CODE);
+            }
+            None => std::process::exit(EXIT_CODE),
+        }
+    })
+    .map_err(|e| anyhow::anyhow!("cannot install the Ctrl-C handler: {e}"))
+}
+
+/// From now on the run writes its outputs: an interrupt waits for [`after_write`].
+pub fn begin_writing() {
+    *lock() = Some(Phase::Writing { interrupted: false });
+}
+
+/// After writing one output: if an interrupt came, stops the run, naming the files
+/// `written` so far (complete) and those `skipped`.
+pub fn after_write(written: &[String], skipped: &[String]) {
+    if matches!(lock().as_ref(), Some(Phase::Writing { interrupted: true })) {
+        let kept = written.join(" and ");
+        let rest = if skipped.is_empty() { String::new() } else { format!("; not written: {}", skipped.join(", ")) };
+        eprintln!("sunshaft: interrupted: wrote {kept} (complete){rest}");
+        std::process::exit(EXIT_CODE);
+    }
+}
+
+fn lock() -> std::sync::MutexGuard<'static, Option<Phase>> {
+    // A poisoned lock only means a panic elsewhere; the phase is still meaningful.
+    PHASE.lock().unwrap_or_else(|e| e.into_inner())
+}
