@@ -15,24 +15,29 @@ pub const EXIT_CODE: i32 = 130;
 
 /// Where the run is.
 enum Phase {
-    /// Preparing or rendering: nothing written yet. The bar is cleared before the message.
-    Working(ProgressBar),
+    /// Preparing or rendering: nothing is being written. The bars are cleared before the
+    /// message, which says what earlier frames of a shot wrote (empty: nothing).
+    Working { bars: Vec<ProgressBar>, kept: String },
     /// Writing outputs; `interrupted` is set by a signal that came meanwhile.
     Writing { interrupted: bool },
 }
 
 static PHASE: Mutex<Option<Phase>> = Mutex::new(None);
 
-/// Installs the handler for this run (once per process); `bar` is cleared on an interrupt.
-pub fn install(bar: ProgressBar) -> anyhow::Result<()> {
-    *lock() = Some(Phase::Working(bar));
+/// Installs the handler for this run (once per process); `bars` are cleared on an interrupt.
+pub fn install(bars: Vec<ProgressBar>) -> anyhow::Result<()> {
+    working(bars, String::new());
     ctrlc::set_handler(|| {
         let mut phase = lock();
         match phase.as_mut() {
             Some(Phase::Writing { interrupted }) => *interrupted = true,
-            Some(Phase::Working(bar)) => {
-                bar.finish_and_clear();
-                eprintln!("sunshaft: interrupted: nothing written");
+            Some(Phase::Working { bars, kept }) => {
+                bars.iter().for_each(ProgressBar::finish_and_clear);
+                if kept.is_empty() {
+                    eprintln!("sunshaft: interrupted: nothing written");
+                } else {
+                    eprintln!("sunshaft: interrupted: {kept}");
+                }
                 // The lock is held until the process ends: no write can begin.
                 std::process::exit(EXIT_CODE);
             }
@@ -40,6 +45,19 @@ pub fn install(bar: ProgressBar) -> anyhow::Result<()> {
         }
     })
     .map_err(|e| anyhow::anyhow!("cannot install the Ctrl-C handler: {e}"))
+}
+
+/// Back to rendering (the next frame of a shot): an interrupt ends the run at once, saying
+/// `kept` (what the earlier frames wrote).
+pub fn working(bars: Vec<ProgressBar>, kept: String) {
+    let mut phase = lock();
+    if matches!(phase.as_ref(), Some(Phase::Writing { interrupted: true })) {
+        // A signal came after the last write's check.
+        bars.iter().for_each(ProgressBar::finish_and_clear);
+        eprintln!("sunshaft: interrupted: {kept}");
+        std::process::exit(EXIT_CODE);
+    }
+    *phase = Some(Phase::Working { bars, kept });
 }
 
 /// From now on the run writes its outputs: an interrupt waits for [`after_write`].

@@ -3,8 +3,10 @@
 
 mod bench_cmd;
 mod interrupt;
+mod merge_cmd;
 mod ocean_cmd;
 mod render_cmd;
+mod shot_cmd;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -21,6 +23,8 @@ struct Cli {
 enum Command {
     /// Render a scene (or the embedded default scene) to OpenEXR and a PNG preview.
     Render(render_cmd::RenderArgs),
+    /// Join the bands of frames rendered with `render --tile I/N`.
+    Merge(merge_cmd::MergeArgs),
     /// Write the FFT ocean surface of each frame as an OBJ sequence.
     Ocean(ocean_cmd::OceanArgs),
     /// Scene-file helpers.
@@ -44,6 +48,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Render(args) => render_cmd::run(args),
+        Command::Merge(args) => merge_cmd::run(args),
         Command::Ocean(args) => ocean_cmd::run(args),
         Command::Scene(args) => scene(args),
         Command::Bench(args) => bench_cmd::run_bench(args),

@@ -6,19 +6,28 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 use sunshaft::output::{atomic, exr, png};
 use sunshaft::scene::{Model, Scene, file, reach};
+use sunshaft::shot::frames::Frames;
+use sunshaft::shot::{Shot, ShotOptions};
 
-/// Render a scene to an OpenEXR image (linear float RGBA) and a PNG preview.
+/// Render a scene (a still, or every frame of its `[shot]`) to OpenEXR (linear float RGBA)
+/// and PNG previews.
 ///
 /// Without SCENE, renders the embedded default scene: an FFT ocean (wind 8 m/s, 64 m of
 /// it), the sun at 60° elevation, the camera 5 m down looking 35° up toward the sun.
+///
+/// A scene with a `[shot]` table (or any scene with --frames) renders each frame to its own
+/// file, named by `shot.output` (or -o, a pattern with `{frame:04}` or `####`), and skips
+/// frames that a previous run already wrote completely (--force renders them again).
 #[derive(clap::Args, Debug)]
 pub struct RenderArgs {
     /// Scene file (TOML). `sunshaft scene --example` prints a commented one.
     pub scene: Option<PathBuf>,
-    /// Output OpenEXR file.
-    #[arg(short, long, value_name = "FILE", default_value = "sunshaft.exr")]
-    pub output: PathBuf,
-    /// PNG preview file [default: the output's name with .png].
+    /// Output OpenEXR file [default: sunshaft.exr]; in a shot, a pattern such as
+    /// `out/shot.{frame:04}.exr` that replaces `shot.output`.
+    #[arg(short, long, value_name = "FILE")]
+    pub output: Option<PathBuf>,
+    /// PNG preview file of a still [default: the output's name with .png]. In a shot, set
+    /// `shot.preview = true` instead.
     #[arg(long, value_name = "FILE")]
     pub png: Option<PathBuf>,
     /// Do not write the PNG preview.
@@ -37,50 +46,66 @@ pub struct RenderArgs {
     /// No progress bar or summary.
     #[arg(short, long)]
     pub quiet: bool,
-    /// Frame ranges are not supported yet: accepted here only to say so (one frame per run;
-    /// animate with `--set surface.ocean.time=...` or an OBJ per frame).
-    #[arg(long, hide = true, value_name = "RANGE", num_args = 0..=1, allow_hyphen_values = true)]
-    pub frames: Option<Option<String>>,
+    /// The frames to render, e.g. `10-20`, `1-240x2`, `1,5,10-20` (replaces shot.frames;
+    /// a range that starts below zero as `--frames=-10-10`).
+    #[arg(long, value_name = "RANGE")]
+    pub frames: Option<String>,
+    /// Render every frame, also those already written.
+    #[arg(long)]
+    pub force: bool,
+    /// Render only horizontal band I of N of each frame, to `NAME.tileIofN.exr` beside
+    /// the frame's file (`sunshaft merge` joins them).
+    #[arg(long, value_name = "I/N")]
+    pub tile: Option<String>,
 }
 
 pub fn run(args: RenderArgs) -> Result<()> {
     let start = Instant::now();
-    if let Some(range) = &args.frames {
-        anyhow::bail!(
-            "--frames{}: frame ranges are not supported yet; `sunshaft render` renders one frame per run \
-             (for an animation, run it once per frame with `--set surface.ocean.time=SECONDS` or \
-             `--set surface.obj=sea.NNNN.obj`, and `-o` naming the frame)",
-            range.as_deref().map(|r| format!(" {r}")).unwrap_or_default()
-        );
+    if let Some(o) = &args.output {
+        check_extension(o, "exr", "-o")?;
     }
-    check_extension(&args.output, "exr", "-o")?;
     if let Some(p) = &args.png {
         check_extension(p, "png", "--png")?;
     }
+    let tile = args.tile.as_deref().map(parse_tile).transpose()?;
+    let frames = match &args.frames {
+        Some(text) => Some(Frames::parse(text).map_err(|e| anyhow::anyhow!("--frames {text}: {e}"))?),
+        None => None,
+    };
     let desc = match &args.scene {
         Some(path) => file::load_scene(path, &args.set)?,
         None => file::default_scene(&args.set)?,
     };
-    let png_path = (!args.no_png).then(|| args.png.clone().unwrap_or_else(|| args.output.with_extension("png")));
+    let options = ShotOptions { frames, output: args.output.clone() };
+    let shot = Shot::new(desc, options)?;
+    if !shot.still || tile.is_some() {
+        if args.png.is_some() {
+            anyhow::bail!("--png names one file; a shot writes a preview of each frame with `shot.preview = true`");
+        }
+        return crate::shot_cmd::run(&args, &shot, tile, start);
+    }
+    let output = shot.output(1);
+    let desc = shot.frame(1)?;
+    let png_path = (!args.no_png).then(|| args.png.clone().unwrap_or_else(|| output.with_extension("png")));
     // Fail before the expensive part if an output cannot be written, or if the preview would
     // overwrite the EXR (e.g. `-o shot.png`, whose default preview is shot.png too).
     if let Some(p) = &png_path
-        && same_target(p, &args.output)
+        && same_target(p, &output)
     {
         anyhow::bail!(
             "{}: the PNG preview would overwrite the EXR output {}; name another file with --png, or use --no-png",
             p.display(),
-            args.output.display()
+            output.display()
         );
     }
-    atomic::check_writable(&args.output)?;
+    atomic::check_writable(&output)?;
     if let Some(p) = &png_path {
         atomic::check_writable(p)?;
     }
     let threads = args.threads.unwrap_or(desc.render.threads);
 
     let bar = progress_bar();
-    crate::interrupt::install(bar.clone())?;
+    crate::interrupt::install(vec![bar.clone()])?;
     let scene = Scene::load(desc)?;
     for w in &scene.warnings {
         eprintln!("sunshaft: warning: {w}");
@@ -98,10 +123,10 @@ pub fn run(args: RenderArgs) -> Result<()> {
         eprintln!("sunshaft: warning: {w}");
     }
 
-    let exr_name = args.output.display().to_string();
+    let exr_name = output.display().to_string();
     let png_name = png_path.as_deref().map(|p| p.display().to_string());
     crate::interrupt::begin_writing();
-    exr::write_exr(&args.output, &image).with_context(|| format!("writing {exr_name}"))?;
+    exr::write_exr(&output, &image).with_context(|| format!("writing {exr_name}"))?;
     crate::interrupt::after_write(std::slice::from_ref(&exr_name), png_name.as_slice());
     if let Some(p) = &png_path {
         png::write_png(p, &image, &png::Preview { exposure: args.exposure })
@@ -109,10 +134,8 @@ pub fn run(args: RenderArgs) -> Result<()> {
         crate::interrupt::after_write(&[exr_name.clone(), p.display().to_string()], &[]);
     }
     if !args.quiet {
-        let surface = scene.surface_bounds.as_ref().map(reach::describe_surface).unwrap_or_default();
-        eprintln!("sunshaft: surface {} triangles, {surface}; {} beams", scene.triangles, scene.beams.len());
-        if scene.desc.water.model == Model::Thesis {
-            eprintln!("sunshaft: note: {THESIS_NOTE}");
+        for line in describe_scene(&scene) {
+            eprintln!("sunshaft: {line}");
         }
         eprintln!(
             "sunshaft: {}×{} px; prepared in {:.2} s, rendered in {:.2} s; wrote {exr_name}{}",
@@ -126,13 +149,34 @@ pub fn run(args: RenderArgs) -> Result<()> {
     Ok(())
 }
 
+/// The summary's lines about a prepared scene: its surface, and the thesis model's note.
+pub fn describe_scene(scene: &Scene) -> Vec<String> {
+    let surface = scene.surface_bounds.as_ref().map(reach::describe_surface).unwrap_or_default();
+    let mut lines = vec![format!("surface {} triangles, {surface}; {} beams", scene.triangles, scene.beams.len())];
+    if scene.desc.water.model == Model::Thesis {
+        lines.push(format!("note: {THESIS_NOTE}"));
+    }
+    lines
+}
+
+/// `--tile I/N` → (I, N), 1 ≤ I ≤ N.
+fn parse_tile(text: &str) -> Result<(usize, usize)> {
+    let parsed = text
+        .split_once('/')
+        .and_then(|(i, n)| Some((i.trim().parse::<usize>().ok()?, n.trim().parse::<usize>().ok()?)));
+    match parsed {
+        Some((i, n)) if i >= 1 && i <= n => Ok((i, n)),
+        _ => anyhow::bail!("--tile {text}: expected I/N with 1 <= I <= N, e.g. --tile 3/8"),
+    }
+}
+
 /// What the render summary says of `water.model = "thesis"`.
 const THESIS_NOTE: &str = "water.model = \"thesis\" (eq. 3.6 as written, with the thesis's attenuation) looks \
      orange and brightens with depth; the thesis's film graded its colour in comp";
 
 /// The render's progress bar, hidden until the render starts (then drawn on stderr, unless
 /// --quiet; indicatif draws nothing where stderr is not a terminal).
-fn progress_bar() -> ProgressBar {
+pub fn progress_bar() -> ProgressBar {
     let bar = ProgressBar::with_draw_target(Some(0), ProgressDrawTarget::hidden());
     bar.set_style(
         ProgressStyle::with_template("{spinner} rendering [{bar:40}] {percent:>3}% {elapsed_precise} (eta {eta})")
@@ -144,7 +188,7 @@ fn progress_bar() -> ProgressBar {
 
 /// Refuses an output whose file name does not end in `.EXTENSION` (any case): `-o shexr` would
 /// write an EXR named `shexr`, `-o x.tif` one named `x.tif`.
-fn check_extension(path: &Path, extension: &str, option: &str) -> Result<()> {
+pub fn check_extension(path: &Path, extension: &str, option: &str) -> Result<()> {
     let found = path.extension().and_then(|e| e.to_str());
     if found.is_some_and(|e| e.eq_ignore_ascii_case(extension)) {
         return Ok(());

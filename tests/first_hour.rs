@@ -141,14 +141,25 @@ fn outputs_must_be_named_exr_and_png() {
     assert_files(dir.path(), &["a.EXR", "a.Png"]);
 }
 
-/// `render --frames` says that frame ranges are not supported yet (not clap's advice to
-/// pass it as a value).
+/// `render --frames` is a frame range (once a clap error, "to pass '--frames' as a value"):
+/// a bad range or a range into one file name is a clear error, before rendering.
 #[test]
-fn frames_are_not_supported_yet() {
+fn frames_are_a_range() {
     let dir = tempdir();
-    for extra in [&["--frames", "1-10"][..], &["--frames"], &["--frames=5"]] {
+    let cases: &[(&[&str], &[&str])] = &[
+        (&["--frames", "10-1"], &["--frames 10-1", "before the first"]),
+        (&["--frames", "1-3", "-o", "one.exr"], &["-o `one.exr` names one file", "3 frames"]),
+        (&["--frames"], &["--frames"]),
+    ];
+    for (extra, parts) in cases {
         let run = run_with_deadline(sunshaft(dir.path()), &args(&[&["render"], extra, HUGE]), BEFORE_RENDERING);
-        run.failure(&["--frames", "frame ranges are not supported yet"]);
+        if extra.len() == 1 {
+            // A missing value is clap's usage error (exit 2), naming the option.
+            assert_eq!(run.status.code(), Some(2), "{}", run.describe());
+            assert!(run.stderr.contains("--frames"), "{}", run.describe());
+        } else {
+            run.failure(parts);
+        }
         assert_files(dir.path(), &[]);
     }
 }

@@ -40,7 +40,7 @@ fn ocean_256(bencher: Bencher) {
 fn prepare_131k(bencher: Bencher) {
     let desc = file::default_scene(&production(16, 9, 256)).unwrap();
     let mut warnings = Vec::new();
-    let mesh = sunshaft::scene::load_mesh(&desc.surface, &mut warnings).unwrap();
+    let mesh = sunshaft::scene::load_mesh(&desc.surface, desc.units, &mut warnings).unwrap();
     bencher.bench(|| Scene::prepare(desc.clone(), &mesh).unwrap());
 }
 

@@ -21,6 +21,15 @@ pub enum Error {
     #[error("{}:{line}: {msg}", path.display())]
     Obj { path: PathBuf, line: usize, msg: String },
 
+    /// Another malformed input file (a `.chan` camera): `path:line: message`.
+    #[error("{}:{line}: {msg}", path.display())]
+    Parse { path: PathBuf, line: usize, msg: String },
+
+    /// A frame of a shot that cannot be rendered, e.g. `frame 12: camera.position ... is
+    /// above the water surface` or a missing file of a sequence.
+    #[error("frame {frame}: {source}")]
+    Frame { frame: i64, source: Box<Error> },
+
     /// A scene-file problem at a key, e.g. `scene.toml:7:1: camera.width: expected an
     /// integer`: the file (or `--set KEY=VALUE`), the line and column where the key is written
     /// (when it is written there), the dotted key (empty when the problem is not about one

@@ -4,7 +4,7 @@
 //! [`surface`] mesh refracts the sun into one [`beam`] per triangle; each view ray finds the
 //! beams it crosses through the [`accel`] structure, and [`integrate`] evaluates the
 //! single-scattering integral on each crossed interval; [`render`] runs tiles in parallel and
-//! [`output`] writes the images.
+//! [`output`] writes the images. A [`shot`] renders a scene over a range of frames.
 
 pub mod accel;
 pub mod beam;
@@ -13,6 +13,7 @@ pub mod integrate;
 pub mod output;
 pub mod render;
 pub mod scene;
+pub mod shot;
 #[cfg(target_arch = "x86_64")]
 pub mod simd;
 pub mod surface;

@@ -96,10 +96,12 @@ fn check_target(path: &Path) -> Result<PathBuf> {
     }
 }
 
-/// Creates a new, empty temporary `.NAME.tmp-<pid>-<n>` in `folder` for the target `path`.
+/// Creates a new, empty temporary `.NAME.tmp-<pid>-<n>` in `folder` for the target `path`,
+/// after removing the temporaries of `path` that a killed process left ([`remove_stale`]).
 fn create_temporary(path: &Path, folder: &Path) -> Result<(PathBuf, File)> {
     let name = path.file_name().map(|n| n.to_string_lossy()).unwrap_or_default();
     let pid = std::process::id();
+    remove_stale(folder, &name, pid);
     loop {
         let n = COUNTER.fetch_add(1, Ordering::Relaxed);
         let tmp_path = folder.join(format!(".{name}.tmp-{pid}-{n}"));
@@ -108,6 +110,33 @@ fn create_temporary(path: &Path, folder: &Path) -> Result<(PathBuf, File)> {
             // A leftover from an earlier process with the same id: try the next number.
             Err(e) if e.kind() == io::ErrorKind::AlreadyExists => continue,
             Err(e) => return Err(Error::io(path, e)),
+        }
+    }
+}
+
+/// Removes `.NAME.tmp-<pid>-<n>` files in `folder` whose process no longer runs: a process
+/// killed (SIGKILL, a power cut) while it wrote `NAME` cannot remove its temporary, and the
+/// next write of the same output does. Only where a process's liveness can be seen
+/// (`/proc/<pid>` on Linux); elsewhere, and for any process that may still run (this one,
+/// or one with that id now), the file stays.
+fn remove_stale(folder: &Path, name: &str, own_pid: u32) {
+    if !Path::new("/proc/self").exists() {
+        return;
+    }
+    let prefix = format!(".{name}.tmp-");
+    let Ok(entries) = fs::read_dir(folder) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let file_name = entry.file_name();
+        let Some(rest) = file_name.to_str().and_then(|n| n.strip_prefix(&prefix)) else {
+            continue;
+        };
+        let Some(pid) = rest.split_once('-').and_then(|(p, n)| n.parse::<u64>().ok().and(p.parse::<u32>().ok())) else {
+            continue;
+        };
+        if pid != own_pid && !Path::new(&format!("/proc/{pid}")).exists() {
+            let _ = fs::remove_file(entry.path());
         }
     }
 }
@@ -123,6 +152,26 @@ mod tests {
             fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
         names.sort();
         names
+    }
+
+    #[test]
+    fn a_dead_process_temporaries_are_removed_by_the_next_write() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("out.exr");
+        // A process id that cannot run (above Linux's limit of 2²²), this process's own, and
+        // another output's temporary.
+        let dead = dir.path().join(".out.exr.tmp-4294967295-0");
+        let own = dir.path().join(format!(".out.exr.tmp-{}-999", std::process::id()));
+        let other = dir.path().join(".other.exr.tmp-4294967295-0");
+        for p in [&dead, &own, &other] {
+            fs::write(p, "partial").unwrap();
+        }
+        write_atomic(&path, |w| w.write_all(b"new").map_err(|e| Error::io("x", e))).unwrap();
+        let left = entries(dir.path());
+        if Path::new("/proc/self").exists() {
+            assert!(!left.contains(&".out.exr.tmp-4294967295-0".to_string()), "{left:?}");
+        }
+        assert!(own.exists() && other.exists(), "{left:?}");
     }
 
     #[test]

@@ -1,6 +1,7 @@
 //! Writing images: OpenEXR float RGBA (linear radiance) and a PNG preview.
 
 pub mod atomic;
+pub mod band;
 pub mod exr;
 pub mod png;
 

@@ -352,16 +352,57 @@ pub fn render_with_totals(
     threads: usize,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<(Image, RayTotals)> {
-    let (w, h) = (scene.camera.width, scene.camera.height);
-    let totals = std::sync::Mutex::new(RayTotals::default());
-    let tiles: Vec<(usize, usize)> =
-        (0..h.div_ceil(TILE)).flat_map(|ty| (0..w.div_ceil(TILE)).map(move |tx| (tx * TILE, ty * TILE))).collect();
-    let offsets = scene.camera.offsets();
-    let done = AtomicUsize::new(0);
-    let pool = rayon::ThreadPoolBuilder::new()
+    render_rows(scene, threads, 0..scene.camera.height, progress)
+}
+
+/// The rows of band `index` (0-based) of `count` horizontal bands of an image `height` rows
+/// tall: the bands split the image at whole [`TILE`]s, as evenly as they can, so that each
+/// band renders exactly the tiles (and so the pixels, bit for bit) of the whole image.
+pub fn band_rows(height: usize, index: usize, count: usize) -> std::ops::Range<usize> {
+    let tiles = height.div_ceil(TILE);
+    let edge = |k: usize| (k * tiles / count * TILE).min(height);
+    edge(index)..edge(index + 1)
+}
+
+/// Renders the image rows `rows` (which start at a multiple of [`TILE`], as [`band_rows`]
+/// gives them): an image `rows.len()` tall whose pixels are exactly those rows of the whole
+/// image; `progress` counts the band's pixels.
+pub fn render_rows(
+    scene: &Scene,
+    threads: usize,
+    rows: std::ops::Range<usize>,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<(Image, RayTotals)> {
+    render_rows_in(&thread_pool(threads)?, scene, rows, progress)
+}
+
+/// The worker threads (0 = one per core), started once per run and used for every frame.
+pub fn thread_pool(threads: usize) -> Result<rayon::ThreadPool> {
+    rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
-        .map_err(|e| Error::Invalid(format!("render.threads: cannot start the worker threads: {e}")))?;
+        .map_err(|e| Error::Invalid(format!("render.threads: cannot start the worker threads: {e}")))
+}
+
+/// [`render_rows`] on the threads of `pool`.
+pub fn render_rows_in(
+    pool: &rayon::ThreadPool,
+    scene: &Scene,
+    rows: std::ops::Range<usize>,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<(Image, RayTotals)> {
+    let (w, h) = (scene.camera.width, rows.end.min(scene.camera.height));
+    let top = rows.start;
+    if !top.is_multiple_of(TILE) || top > h {
+        return Err(Error::Invalid(format!("rows {rows:?}: a band must start at a multiple of {TILE} rows")));
+    }
+    let band = h - top;
+    let totals = std::sync::Mutex::new(RayTotals::default());
+    let tiles: Vec<(usize, usize)> = (top / TILE..h.div_ceil(TILE))
+        .flat_map(|ty| (0..w.div_ceil(TILE)).map(move |tx| (tx * TILE, ty * TILE)))
+        .collect();
+    let offsets = scene.camera.offsets();
+    let done = AtomicUsize::new(0);
     let results: Vec<((usize, usize), Vec<Rgb>)> = pool.install(|| {
         tiles
             .par_iter()
@@ -370,7 +411,7 @@ pub fn render_with_totals(
                 let mut px = Vec::with_capacity((x1 - x0) * (y1 - y0));
                 render_tile(tracer, scene, &offsets, (x0, x1), (y0, y1), &mut px);
                 let n = done.fetch_add(px.len(), Ordering::Relaxed) + px.len();
-                progress(n, w * h);
+                progress(n, w * band);
                 if let Ok(mut t) = totals.lock() {
                     t.add(&tracer.totals);
                 }
@@ -379,11 +420,11 @@ pub fn render_with_totals(
             })
             .collect()
     });
-    let mut image = Image::new(w, h);
+    let mut image = Image::new(w, band);
     for ((x0, y0), px) in results {
         let tw = (x0 + TILE).min(w) - x0;
         for (k, v) in px.into_iter().enumerate() {
-            let (i, j) = (x0 + k % tw, y0 + k / tw);
+            let (i, j) = (x0 + k % tw, y0 + k / tw - top);
             image.pixels[j * w + i] = [v.x as f32, v.y as f32, v.z as f32];
         }
     }

@@ -11,7 +11,14 @@ pub type Rgb = DVec3;
 /// A whole scene.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SceneDesc {
+    /// Metres per unit of the scene file's lengths (`units`). Every length here is already
+    /// in metres; the OBJ files and the `.chan` file are scaled by it when read.
+    pub units: f64,
+    /// `[shot]`: frames and output names; `None` for a still.
+    pub shot: Option<crate::shot::ShotDesc>,
     pub camera: CameraDesc,
+    /// `[[camera.keys]]` or `camera.chan`.
+    pub camera_animation: crate::shot::CameraAnimation,
     pub sun: SunDesc,
     pub water: WaterDesc,
     pub surface: SurfaceDesc,
@@ -41,6 +48,8 @@ pub struct SunDesc {
     pub direction: DVec3,
     /// Irradiance on a plane perpendicular to the light, just above the water.
     pub irradiance: Rgb,
+    /// `[[sun.keys]]`, sorted by frame (empty: not animated).
+    pub keys: Vec<crate::shot::anim::SunKey>,
 }
 
 /// Which radiometric model integrates a crossed beam interval (SPEC.md, Radiometry).
@@ -120,4 +129,38 @@ pub struct RenderDesc {
     pub accel: Accel,
     /// Worker threads; 0 = one per core.
     pub threads: usize,
+}
+
+impl SceneDesc {
+    /// Converts every length of the scene file from its `units` (`metres_per_unit`) to
+    /// metres: the camera's position, aim and near distance (and those of its keys), the
+    /// floor depth, and the lengths of the procedural surfaces. Directions, angles,
+    /// coefficients (per metre), wind speeds (m/s) and the fetch (km) are not lengths in the
+    /// file's units and stay as they are.
+    pub fn scale_lengths(&mut self, metres_per_unit: f64) {
+        let k = metres_per_unit;
+        if k == 1.0 {
+            return;
+        }
+        let c = &mut self.camera;
+        (c.position, c.look_at, c.near) = (c.position * k, c.look_at * k, c.near * k);
+        if let crate::shot::CameraAnimation::Keys(keys) = &mut self.camera_animation {
+            for key in keys {
+                key.position = key.position.map(|p| p * k);
+                key.look_at = key.look_at.map(|p| p * k);
+            }
+        }
+        self.water.floor_depth = self.water.floor_depth.map(|d| d * k);
+        match &mut self.surface {
+            SurfaceDesc::Obj(_) => {}
+            SurfaceDesc::Waves(w) => {
+                (w.size, w.amplitude, w.wavelength) = (w.size * k, w.amplitude * k, w.wavelength * k)
+            }
+            SurfaceDesc::Ocean(o) => {
+                o.size *= k;
+                o.depth = o.depth.map(|d| d * k);
+                o.small_wave_cutoff *= k;
+            }
+        }
+    }
 }

@@ -11,6 +11,7 @@
 //! y = 0, lengths in metres, coefficients in 1/m, colours as linear RGB.
 
 mod keys;
+mod shot;
 mod spans;
 #[cfg(test)]
 mod tests;
@@ -145,9 +146,21 @@ fn override_value(raw: &str) -> Value {
     Value::String(raw.to_string())
 }
 
-const ROOT_KEYS: &[&str] = &["camera", "sun", "water", "surface", "render"];
-const CAMERA_KEYS: &[&str] = &["position", "look_at", "up", "vertical_fov_deg", "width", "height", "near", "spp"];
-const SUN_KEYS: &[&str] = &["direction", "elevation_deg", "azimuth_deg", "irradiance"];
+const ROOT_KEYS: &[&str] = &["units", "shot", "camera", "sun", "water", "surface", "render"];
+const CAMERA_KEYS: &[&str] = &[
+    "position",
+    "look_at",
+    "up",
+    "vertical_fov_deg",
+    "width",
+    "height",
+    "near",
+    "spp",
+    "keys",
+    "chan",
+    "rotation_order",
+];
+const SUN_KEYS: &[&str] = &["direction", "elevation_deg", "azimuth_deg", "irradiance", "keys"];
 const WATER_KEYS: &[&str] = &["ior", "sigma_a", "sigma_s", "phase_g", "floor_depth", "model", "attenuation"];
 /// The keys of `[surface]`: those of [`SURFACE_VARIANTS`].
 const SURFACE_KEYS: &[&str] = &["obj", "waves", "ocean"];
@@ -174,8 +187,11 @@ const RENDER_KEYS: &[&str] = &["intersection", "max_iterations", "accel", "threa
 /// Every table and its keys (for the hint that a key belongs in another table).
 const ALL_KEYS: &[(&str, &[&str])] = &[
     ("", ROOT_KEYS),
+    ("shot", shot::SHOT_KEYS),
     ("camera", CAMERA_KEYS),
+    ("camera.keys", shot::CAMERA_KEY_KEYS),
     ("sun", SUN_KEYS),
+    ("sun.keys", shot::SUN_KEY_KEYS),
     ("water", WATER_KEYS),
     ("surface", SURFACE_KEYS),
     ("surface.waves", WAVES_KEYS),
@@ -183,17 +199,29 @@ const ALL_KEYS: &[(&str, &[&str])] = &[
     ("render", RENDER_KEYS),
 ];
 
-/// The whole scene. Top-level tables: `[camera]`, `[sun]`, `[water]`, `[surface]` (required),
-/// `[render]`; any other is an error.
+/// The whole scene. Top level: `units`, and the tables `[shot]`, `[camera]`, `[sun]`,
+/// `[water]`, `[surface]` (required), `[render]`; anything else is an error. Lengths are
+/// read in `units` and converted to metres here, once ([`SceneDesc::scale_lengths`]).
 fn scene(ctx: &Ctx, root: &Table, base_dir: &Path) -> Result<SceneDesc> {
     let s = Section::new(ctx, "", Some(root), ROOT_KEYS)?;
-    Ok(SceneDesc {
-        camera: camera(&Section::new(ctx, "camera", s.table("camera")?, CAMERA_KEYS)?)?,
+    let units = shot::units(&s)?;
+    let camera_section = Section::new(ctx, "camera", s.table("camera")?, CAMERA_KEYS)?;
+    let shot = match s.table("shot")? {
+        Some(t) => Some(shot::shot(&Section::new(ctx, "shot", Some(t), shot::SHOT_KEYS)?, base_dir)?),
+        None => None,
+    };
+    let mut desc = SceneDesc {
+        units,
+        shot,
+        camera: camera(&camera_section)?,
+        camera_animation: shot::camera_animation(&camera_section, base_dir)?,
         sun: sun(&Section::new(ctx, "sun", s.table("sun")?, SUN_KEYS)?)?,
         water: water(&Section::new(ctx, "water", s.table("water")?, WATER_KEYS)?)?,
         surface: surface(&Section::new(ctx, "surface", s.table("surface")?, SURFACE_KEYS)?, base_dir)?,
         render: render(&Section::new(ctx, "render", s.table("render")?, RENDER_KEYS)?)?,
-    })
+    };
+    desc.scale_lengths(units);
+    Ok(desc)
 }
 
 /// `[camera]`: a pinhole camera under water (SPEC.md, Inputs).
@@ -236,8 +264,30 @@ fn camera(s: &Section) -> Result<CameraDesc> {
 }
 
 /// `[sun]`: a directional light, given either as `direction` or as `elevation_deg` and
-/// `azimuth_deg` (not both).
+/// `azimuth_deg` (not both); `[[sun.keys]]` animates it.
 fn sun(s: &Section) -> Result<SunDesc> {
+    // The default: the angles' defaults.
+    let direction = sun_direction(s)?.unwrap_or_else(|| direction_from_angles(60.0, 0.0));
+    // `irradiance`: RGB irradiance on a plane perpendicular to the light, just above the water
+    // (W/m² or any linear unit; each >= 0; one number = grey). Default [1, 1, 1].
+    let irradiance = s.rgb("irradiance", DVec3::ONE)?;
+    // `[[sun.keys]]`: keys of the sun, each a `frame` and any of `direction` (or
+    // `elevation_deg`/`azimuth_deg`, a missing one at its default) and `irradiance`,
+    // interpolated between keys (direction per component, renormalised) and held outside.
+    let keys = shot::sun_keys(s, sun_direction)?;
+    Ok(SunDesc { direction, irradiance, keys })
+}
+
+/// The light's unit direction from the sun's angles (degrees).
+fn direction_from_angles(elevation: f64, azimuth: f64) -> DVec3 {
+    let (e, a) = (elevation.to_radians(), azimuth.to_radians());
+    let toward_sun = DVec3::new(e.cos() * a.sin(), e.sin(), -e.cos() * a.cos());
+    -toward_sun.normalize_or(DVec3::Y)
+}
+
+/// The direction a `[sun]` table or a sun key gives (`direction`, or the angles, not both);
+/// `None` if it gives neither.
+fn sun_direction(s: &Section) -> Result<Option<DVec3>> {
     let angles = s.has("elevation_deg") || s.has("azimuth_deg");
     if s.has("direction") && angles {
         let msg = "give either `direction` or `elevation_deg`/`azimuth_deg`, not both";
@@ -254,6 +304,9 @@ fn sun(s: &Section) -> Result<SunDesc> {
     // sun toward -z (where the default camera looks), increasing toward +x (90 = toward +x).
     // Default 0.
     let azimuth = s.float("azimuth_deg", 0.0, Bound::Any)?;
+    if given.is_none() && !angles {
+        return Ok(None);
+    }
     let direction = match given {
         Some(d) => {
             let Some(d) = d.try_normalize() else {
@@ -268,16 +321,9 @@ fn sun(s: &Section) -> Result<SunDesc> {
             }
             d
         }
-        None => {
-            let (e, a) = (elevation.to_radians(), azimuth.to_radians());
-            let toward_sun = DVec3::new(e.cos() * a.sin(), e.sin(), -e.cos() * a.cos());
-            -toward_sun.normalize_or(DVec3::Y)
-        }
+        None => direction_from_angles(elevation, azimuth),
     };
-    // `irradiance`: RGB irradiance on a plane perpendicular to the light, just above the water
-    // (W/m² or any linear unit; each >= 0; one number = grey). Default [1, 1, 1].
-    let irradiance = s.rgb("irradiance", DVec3::ONE)?;
-    Ok(SunDesc { direction, irradiance })
+    Ok(Some(direction))
 }
 
 /// `[water]`: the medium below y = 0.

@@ -54,11 +54,18 @@ pub struct Scene {
     pub build_seconds: (f64, f64),
 }
 
-/// Reads or generates the surface mesh a scene asks for; remarks for the user (e.g. an
-/// ocean that folds over) are appended to `warnings`.
-pub fn load_mesh(surface: &SurfaceDesc, warnings: &mut Vec<String>) -> Result<Mesh> {
+/// Reads or generates the surface mesh a scene asks for, in metres (an OBJ file's positions
+/// are in the scene's `units`, `metres_per_unit`); remarks for the user (e.g. an ocean that
+/// folds over) are appended to `warnings`.
+pub fn load_mesh(surface: &SurfaceDesc, metres_per_unit: f64, warnings: &mut Vec<String>) -> Result<Mesh> {
     match surface {
-        SurfaceDesc::Obj(path) => Ok(obj::read_obj(path)?.mesh),
+        SurfaceDesc::Obj(path) => {
+            let mut mesh = obj::read_obj(path)?.mesh;
+            if metres_per_unit != 1.0 {
+                mesh.positions.iter_mut().for_each(|p| *p *= metres_per_unit);
+            }
+            Ok(mesh)
+        }
         SurfaceDesc::Waves(w) => Ok(waves::waves_mesh(w)),
         SurfaceDesc::Ocean(o) => {
             let field = ocean::evaluate(&ocean::OceanSpectrum::new(o), o, o.time);
@@ -74,7 +81,7 @@ impl Scene {
     /// Loads the surface and prepares `desc`.
     pub fn load(desc: SceneDesc) -> Result<Scene> {
         let mut warnings = Vec::new();
-        let mesh = load_mesh(&desc.surface, &mut warnings)?;
+        let mesh = load_mesh(&desc.surface, desc.units, &mut warnings)?;
         let mut scene = Scene::prepare(desc, &mesh)?;
         warnings.append(&mut scene.warnings);
         scene.warnings = warnings;

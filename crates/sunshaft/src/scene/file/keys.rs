@@ -220,6 +220,27 @@ impl<'a> Section<'a> {
         }
     }
 
+    /// The tables of an array of tables `[[k]]`, if given (empty if not); any other type is
+    /// an error.
+    pub fn tables(&self, k: &str) -> Result<Vec<&'a Table>> {
+        match self.get(k) {
+            None => Ok(Vec::new()),
+            Some(Value::Array(items)) => items
+                .iter()
+                .enumerate()
+                .map(|(i, v)| match v {
+                    Value::Table(t) => Ok(t),
+                    other => {
+                        Err(self.err(&format!("{k}[{i}]"), format!("expected a table, found {}", describe(other))))
+                    }
+                })
+                .collect(),
+            Some(v) => {
+                Err(self.err(k, format!("expected an array of tables `[[{}]]`, found {}", self.key(k), describe(v))))
+            }
+        }
+    }
+
     /// A number (integers accepted) in `bound`, if given.
     pub fn opt_float(&self, k: &str, bound: Bound) -> Result<Option<f64>> {
         let Some(v) = self.get(k) else {

@@ -43,7 +43,10 @@ fn example_scene_documents_every_key() {
         for key in *keys {
             let documented = EXAMPLE_SCENE.lines().any(|l| {
                 let l = l.trim_start_matches(['#', ' ']);
-                l.starts_with(&format!("{key} =")) || l == format!("[{path}.{key}]") || l == format!("[{key}]")
+                l.starts_with(&format!("{key} ="))
+                    || [format!("[{path}.{key}]"), format!("[{key}]"), format!("[[{path}.{key}]]")]
+                        .iter()
+                        .any(|h| l == h)
             });
             assert!(documented, "{path}.{key} is not in EXAMPLE_SCENE");
         }

@@ -1,0 +1,192 @@
+//! `sunshaft render` of a shot: every frame of the range to its own file, skipping those a
+//! previous run wrote completely (resume), one log line per frame, and with `--tile I/N` one
+//! band of each frame.
+//!
+//! Done once per run: parsing and validating the scene and the whole range (every input file,
+//! the `.chan` camera, the version), the worker threads. Done per frame: the surface, the
+//! beams and the BVH (they move), the render, the writes.
+
+use crate::render_cmd::{RenderArgs, describe_scene};
+use anyhow::{Context, Result};
+use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+use sunshaft::output::band::{self, Band};
+use sunshaft::output::{Image, exr, png};
+use sunshaft::render::{band_rows, render_rows_in, thread_pool};
+use sunshaft::scene::{Scene, reach};
+use sunshaft::shot::{Shot, tile_path};
+
+/// One frame's outputs.
+struct Outputs {
+    exr: PathBuf,
+    png: Option<PathBuf>,
+}
+
+/// Renders `shot` (or band `tile` = (I, N) of each of its frames).
+pub fn run(args: &RenderArgs, shot: &Shot, tile: Option<(usize, usize)>, start: Instant) -> Result<()> {
+    let (width, height) = (shot.desc.camera.width, shot.desc.camera.height);
+    if let Some((_, n)) = tile {
+        let tiles = height.div_ceil(sunshaft::render::TILE);
+        if n > tiles {
+            anyhow::bail!(
+                "--tile ?/{n}: a {height}-row frame has only {tiles} bands of {} rows",
+                sunshaft::render::TILE
+            );
+        }
+    }
+    let rows = tile.map_or(0..height, |(i, n)| band_rows(height, i - 1, n));
+    let threads = args.threads.unwrap_or(shot.desc.render.threads);
+    let pool = thread_pool(threads)?;
+
+    let frames = shot.frames.as_slice();
+    let terminal = !args.quiet && std::io::stderr().is_terminal();
+    let bars = MultiProgress::with_draw_target(if terminal {
+        ProgressDrawTarget::stderr()
+    } else {
+        ProgressDrawTarget::hidden()
+    });
+    let range_bar = bars.add(ProgressBar::new(frames.len() as u64));
+    range_bar.set_style(style("{spinner} shot  [{bar:40}] {pos}/{len} frames {elapsed_precise} (eta {eta})"));
+    let frame_bar = bars.add(ProgressBar::new((width * rows.len()) as u64));
+    frame_bar.set_style(style("  frame {msg:>6} [{bar:40}] {percent:>3}%"));
+    crate::interrupt::install(vec![frame_bar.clone(), range_bar.clone()])?;
+    // Log lines: above the bars on a terminal, else plain lines on stdout (farm logs).
+    let log = |line: String| {
+        if args.quiet {
+        } else if terminal {
+            bars.println(line).ok();
+        } else {
+            println!("{line}");
+        }
+    };
+    log(format!(
+        "sunshaft: shot {} v{:03}: {} frame{} ({}) at {width}×{height}{}",
+        shot.asset,
+        shot.version,
+        frames.len(),
+        if frames.len() == 1 { "" } else { "s" },
+        shot.frames,
+        tile.map(|(i, n)| format!(", band {i}/{n} (rows {}–{})", rows.start, rows.end - 1)).unwrap_or_default()
+    ));
+
+    let (mut rendered, mut skipped) = (Vec::new(), 0usize);
+    let mut frame_seconds = (0.0, 0.0);
+    for &frame in frames {
+        let outputs = outputs(shot, frame, tile, args.no_png);
+        let band = tile.map(|(index, count)| Band {
+            frame,
+            index,
+            count,
+            top: rows.start,
+            frame_width: width,
+            frame_height: height,
+        });
+        if !args.force
+            && let Some(why) = complete(&outputs, width, rows.len(), band.as_ref())
+        {
+            log(format!("sunshaft: frame {frame}: skipped ({why})"));
+            skipped += 1;
+            range_bar.inc(1);
+            continue;
+        }
+        let clock = Instant::now();
+        let scene = Scene::load(shot.frame(frame)?).map_err(|e| frame_error(frame, e))?;
+        for w in &scene.warnings {
+            log(format!("sunshaft: warning: frame {frame}: {w}"));
+        }
+        let prepared = clock.elapsed().as_secs_f64();
+        frame_bar.set_message(frame.to_string());
+        frame_bar.set_position(0);
+        let progress = |done: usize, _| frame_bar.set_position(done as u64);
+        let (image, _) = render_rows_in(&pool, &scene, rows.clone(), &progress).map_err(|e| frame_error(frame, e))?;
+        if let Some(w) = reach::dark_image(&scene, &image) {
+            log(format!("sunshaft: warning: frame {frame}: {w}"));
+        }
+        if rendered.is_empty() {
+            describe_scene(&scene).into_iter().for_each(|l| log(format!("sunshaft: {l}")));
+        }
+        write(&outputs, &image, band.as_ref(), args.exposure)?;
+        let kept = format!("frames written: {frame} and {} before (run again to resume)", rendered.len());
+        rendered.push(frame);
+        crate::interrupt::working(vec![frame_bar.clone(), range_bar.clone()], kept);
+        let total = clock.elapsed().as_secs_f64();
+        frame_seconds = (frame_seconds.0 + total, frame_seconds.1 + prepared);
+        log(format!(
+            "sunshaft: frame {frame}: rendered in {total:.2} s (preparation {prepared:.2} s) → {}",
+            outputs.exr.display()
+        ));
+        range_bar.inc(1);
+    }
+    frame_bar.finish_and_clear();
+    range_bar.finish_and_clear();
+    let n = rendered.len().max(1) as f64;
+    log(format!(
+        "sunshaft: shot done in {:.2} s: {} rendered, {skipped} skipped{}",
+        start.elapsed().as_secs_f64(),
+        rendered.len(),
+        if rendered.is_empty() {
+            String::new()
+        } else {
+            format!("; {:.2} s a frame, of it {:.2} s preparation", frame_seconds.0 / n, frame_seconds.1 / n)
+        }
+    ));
+    Ok(())
+}
+
+fn style(template: &str) -> ProgressStyle {
+    ProgressStyle::with_template(template).expect("the template is valid").progress_chars("=> ")
+}
+
+/// Names the frame in an error (unless it already does).
+fn frame_error(frame: i64, e: sunshaft::Error) -> anyhow::Error {
+    match e {
+        e @ sunshaft::Error::Frame { .. } => e.into(),
+        e => sunshaft::Error::Frame { frame, source: Box::new(e) }.into(),
+    }
+}
+
+/// The files `frame` writes: its EXR (or its band's) and, when the shot writes previews, the
+/// PNG beside it (a band has none).
+fn outputs(shot: &Shot, frame: i64, tile: Option<(usize, usize)>, no_png: bool) -> Outputs {
+    let exr = shot.output(frame);
+    match tile {
+        Some((i, n)) => Outputs { exr: tile_path(&exr, i, n), png: None },
+        None => Outputs { png: shot.preview(frame).filter(|_| !no_png), exr },
+    }
+}
+
+/// Why the outputs of a frame are already complete (`None` if they are not): the EXR reads
+/// back whole at the frame's size (a band: as the same band), and the preview exists.
+fn complete(outputs: &Outputs, width: usize, height: usize, band: Option<&Band>) -> Option<String> {
+    let exr_ok = match band {
+        Some(b) => band::read_band(&outputs.exr).is_ok_and(|(image, got)| got == *b && image.height == height),
+        None => exr::read_exr(&outputs.exr).is_ok_and(|(image, _)| (image.width, image.height) == (width, height)),
+    };
+    let png_ok = outputs.png.as_deref().is_none_or(|p| std::fs::metadata(p).is_ok_and(|m| m.len() > 0));
+    (exr_ok && png_ok).then(|| format!("{} is complete", outputs.exr.display()))
+}
+
+/// Writes a frame's outputs, each atomically, creating their folders.
+fn write(outputs: &Outputs, image: &Image, band: Option<&Band>, exposure: f64) -> Result<()> {
+    for path in std::iter::once(&outputs.exr).chain(outputs.png.as_ref()) {
+        if let Some(folder) = path.parent().filter(|f| !f.as_os_str().is_empty()) {
+            std::fs::create_dir_all(folder).with_context(|| format!("creating the folder of {}", path.display()))?;
+        }
+    }
+    let exr_name = outputs.exr.display().to_string();
+    crate::interrupt::begin_writing();
+    match band {
+        Some(b) => band::write_band(&outputs.exr, image, b),
+        None => exr::write_exr(&outputs.exr, image),
+    }
+    .with_context(|| format!("writing {exr_name}"))?;
+    let png_name = outputs.png.as_deref().map(|p: &Path| p.display().to_string());
+    crate::interrupt::after_write(std::slice::from_ref(&exr_name), png_name.as_slice());
+    if let (Some(p), Some(name)) = (&outputs.png, png_name) {
+        png::write_png(p, image, &png::Preview { exposure }).with_context(|| format!("writing {name}"))?;
+        crate::interrupt::after_write(&[exr_name, name], &[]);
+    }
+    Ok(())
+}
