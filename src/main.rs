@@ -68,12 +68,17 @@ fn scene(args: SceneArgs) -> anyhow::Result<()> {
         return Ok(());
     }
     if let Some(path) = args.check {
+        // A shot is checked whole (its .chan camera, every file of an OBJ sequence), and its
+        // first frame prepared.
         let desc = sunshaft::scene::file::load_scene(&path, &[])?;
-        let scene = sunshaft::scene::Scene::load(desc)?;
+        let shot = sunshaft::shot::Shot::new(desc, Default::default())?;
+        let first = shot.frames.as_slice()[0];
+        let scene = sunshaft::scene::Scene::load(shot.frame(first)?)?;
         for w in &scene.warnings {
             eprintln!("sunshaft: warning: {w}");
         }
-        println!("{}: ok ({} triangles, {} beams)", path.display(), scene.triangles, scene.beams.len());
+        let frames = if shot.still { String::new() } else { format!(", {} frames {}", shot.frames.len(), shot.frames) };
+        println!("{}: ok ({} triangles, {} beams{frames})", path.display(), scene.triangles, scene.beams.len());
         return Ok(());
     }
     anyhow::bail!("`sunshaft scene` needs --example or --check SCENE (see `sunshaft scene --help`)")

@@ -1,10 +1,12 @@
 //! `sunshaft ocean`: writes the FFT ocean surface of each frame as an OBJ sequence.
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use sunshaft::output::atomic;
 use sunshaft::scene::{SurfaceDesc, file};
+use sunshaft::shot::frames::Frames;
+use sunshaft::shot::pattern::{Fields, Pattern};
 use sunshaft::surface::ocean;
 
 /// Write the ocean surface of each frame as OBJ (`v`, `vn`, `f v//vn`), for a DCC tool, a
@@ -18,14 +20,15 @@ pub struct OceanArgs {
     /// scene's ocean].
     #[arg(long, value_name = "SCENE")]
     pub scene: Option<PathBuf>,
-    /// Frames to write: `1-240` or a single frame `12`.
-    #[arg(long, default_value = "1", value_name = "FIRST-LAST")]
+    /// Frames to write: `1-240`, `1-240x2`, `1,5,10-20` or a single frame `12`.
+    #[arg(long, default_value = "1", value_name = "RANGE")]
     pub frames: String,
-    /// Frames per second.
-    #[arg(long, default_value_t = 24.0)]
-    pub fps: f64,
-    /// Output file pattern; a run of `#` is replaced by the zero-padded frame number
-    /// (`ocean.####.obj` → `ocean.0007.obj`).
+    /// Frames per second [default: the scene's shot.fps, else 24].
+    #[arg(long)]
+    pub fps: Option<f64>,
+    /// Output file pattern: the frame number as a run of `#` (zero-padded to its length:
+    /// `ocean.####.obj` → `ocean.0007.obj`), `%04d` or `{frame:04}`. The OBJ is in the
+    /// scene's `units`.
     #[arg(short, long, default_value = "ocean.####.obj", value_name = "PATTERN")]
     pub output: String,
     /// Make the animation repeat seamlessly every SECONDS (the dispersion frequencies are
@@ -40,37 +43,6 @@ pub struct OceanArgs {
     pub quiet: bool,
 }
 
-/// `1-240` or `12` → (first, last).
-fn parse_frames(text: &str) -> Result<(i64, i64)> {
-    let parse =
-        |s: &str| s.trim().parse::<i64>().with_context(|| format!("--frames {text}: `{s}` is not a frame number"));
-    let (first, last) = match text.split_once('-') {
-        Some((a, b)) if !a.trim().is_empty() => (parse(a)?, parse(b)?),
-        _ => {
-            let f = parse(text)?;
-            (f, f)
-        }
-    };
-    if last < first {
-        bail!("--frames {text}: the last frame comes before the first");
-    }
-    Ok((first, last))
-}
-
-/// The file name of `frame` in `pattern`: its one run of `#` replaced by the frame number,
-/// zero-padded to the run's length.
-pub fn frame_path(pattern: &str, frame: i64) -> Result<PathBuf> {
-    let start = pattern
-        .find('#')
-        .with_context(|| format!("--output {pattern}: no `#` for the frame number (e.g. ocean.####.obj)"))?;
-    let len = pattern[start..].chars().take_while(|&c| c == '#').count();
-    if pattern[start + len..].contains('#') {
-        bail!("--output {pattern}: more than one run of `#`");
-    }
-    let number = if frame < 0 { format!("-{:0len$}", -frame) } else { format!("{frame:0len$}") };
-    Ok(PathBuf::from(format!("{}{}{}", &pattern[..start], number, &pattern[start + len..])))
-}
-
 pub fn run(args: OceanArgs) -> Result<()> {
     let desc = match &args.scene {
         Some(path) => file::load_scene(path, &args.set)?,
@@ -82,8 +54,9 @@ pub fn run(args: OceanArgs) -> Result<()> {
             args.scene.as_deref().map_or("<default scene>".into(), |p: &Path| p.display().to_string())
         );
     };
-    if !(args.fps.is_finite() && args.fps > 0.0) {
-        bail!("--fps {}: must be a positive number", args.fps);
+    let fps = args.fps.unwrap_or_else(|| desc.shot.as_ref().map_or(24.0, |s| s.fps));
+    if !(fps.is_finite() && fps > 0.0) {
+        bail!("--fps {fps}: must be a positive number");
     }
     if let Some(t) = args.loop_seconds {
         if !(t.is_finite() && t > 0.0) {
@@ -91,8 +64,13 @@ pub fn run(args: OceanArgs) -> Result<()> {
         }
         ocean.loop_seconds = Some(t);
     }
-    let (first, last) = parse_frames(&args.frames)?;
-    let paths: Vec<PathBuf> = (first..=last).map(|f| frame_path(&args.output, f)).collect::<Result<_>>()?;
+    let frames = Frames::parse(&args.frames).map_err(|e| anyhow::anyhow!("--frames {}: {e}", args.frames))?;
+    let pattern = Pattern::parse(&args.output).map_err(|e| anyhow::anyhow!("--output {e}"))?;
+    if !pattern.has_frame() {
+        bail!("--output {}: no frame number in it (e.g. ocean.####.obj)", args.output);
+    }
+    let fields = |frame| Fields { asset: "ocean", version: 1, frame };
+    let paths: Vec<PathBuf> = frames.as_slice().iter().map(|&f| pattern.expand(&fields(f))).collect();
     for p in paths.iter().take(1) {
         atomic::check_writable(p)?;
     }
@@ -105,11 +83,15 @@ pub fn run(args: OceanArgs) -> Result<()> {
     );
     let start = std::time::Instant::now();
     let mut worst_fold: f64 = 0.0;
-    for (frame, path) in (first..=last).zip(&paths) {
-        let time = ocean.time + frame as f64 / args.fps;
+    for (&frame, path) in frames.as_slice().iter().zip(&paths) {
+        let time = ocean.time + frame as f64 / fps;
         let field = ocean::evaluate(&spectrum, &ocean, time);
         worst_fold = worst_fold.max(field.folded_fraction);
-        let mesh = ocean::ocean_mesh(&field, ocean.tiles);
+        let mut mesh = ocean::ocean_mesh(&field, ocean.tiles);
+        // Back to the scene's units, so that `surface.obj` of the same scene reads it as is.
+        if desc.units != 1.0 {
+            mesh.positions.iter_mut().for_each(|p| *p /= desc.units);
+        }
         atomic::write_atomic(path, |w| ocean::write_obj(&mesh, w).map_err(|e| sunshaft::Error::io(path.clone(), e)))?;
         bar.inc(1);
     }
@@ -127,22 +109,4 @@ pub fn run(args: OceanArgs) -> Result<()> {
         );
     }
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn frame_patterns() {
-        assert_eq!(frame_path("sea.####.obj", 7).unwrap(), PathBuf::from("sea.0007.obj"));
-        assert_eq!(frame_path("sea.#.obj", 123).unwrap(), PathBuf::from("sea.123.obj"));
-        assert_eq!(frame_path("a/b_##.obj", 3).unwrap(), PathBuf::from("a/b_03.obj"));
-        assert!(frame_path("sea.obj", 1).is_err());
-        assert!(frame_path("#sea.#.obj", 1).is_err());
-        assert_eq!(parse_frames("1-240").unwrap(), (1, 240));
-        assert_eq!(parse_frames("12").unwrap(), (12, 12));
-        assert!(parse_frames("5-2").is_err());
-        assert!(parse_frames("x").is_err());
-    }
 }

@@ -16,6 +16,7 @@ use sunshaft::output::band::{self, Band};
 use sunshaft::output::{Image, exr, png};
 use sunshaft::render::{band_rows, render_rows_in, thread_pool};
 use sunshaft::scene::{Scene, reach};
+use sunshaft::shot::frames::Frames;
 use sunshaft::shot::{Shot, tile_path};
 
 /// One frame's outputs.
@@ -72,7 +73,8 @@ pub fn run(args: &RenderArgs, shot: &Shot, tile: Option<(usize, usize)>, start: 
     ));
 
     let (mut rendered, mut skipped) = (Vec::new(), 0usize);
-    let mut frame_seconds = (0.0, 0.0);
+    // Seconds over the rendered frames: in all, preparing, writing.
+    let mut frame_seconds = (0.0, 0.0, 0.0);
     for &frame in frames {
         let outputs = outputs(shot, frame, tile, args.no_png);
         let band = tile.map(|(index, count)| Band {
@@ -101,6 +103,7 @@ pub fn run(args: &RenderArgs, shot: &Shot, tile: Option<(usize, usize)>, start: 
         frame_bar.set_position(0);
         let progress = |done: usize, _| frame_bar.set_position(done as u64);
         let (image, _) = render_rows_in(&pool, &scene, rows.clone(), &progress).map_err(|e| frame_error(frame, e))?;
+        let rendered_at = clock.elapsed().as_secs_f64();
         if let Some(w) = reach::dark_image(&scene, &image) {
             log(format!("sunshaft: warning: frame {frame}: {w}"));
         }
@@ -108,13 +111,16 @@ pub fn run(args: &RenderArgs, shot: &Shot, tile: Option<(usize, usize)>, start: 
             describe_scene(&scene).into_iter().for_each(|l| log(format!("sunshaft: {l}")));
         }
         write(&outputs, &image, band.as_ref(), args.exposure)?;
-        let kept = format!("frames written: {frame} and {} before (run again to resume)", rendered.len());
         rendered.push(frame);
+        let done = Frames::from_list(rendered.clone()).map(|f| f.to_string()).unwrap_or_default();
+        let kept = format!("wrote frame(s) {done}, each complete; run the same command again to resume");
         crate::interrupt::working(vec![frame_bar.clone(), range_bar.clone()], kept);
         let total = clock.elapsed().as_secs_f64();
-        frame_seconds = (frame_seconds.0 + total, frame_seconds.1 + prepared);
+        let (render, writing) = (rendered_at - prepared, total - rendered_at);
+        frame_seconds = (frame_seconds.0 + total, frame_seconds.1 + prepared, frame_seconds.2 + writing);
         log(format!(
-            "sunshaft: frame {frame}: rendered in {total:.2} s (preparation {prepared:.2} s) → {}",
+            "sunshaft: frame {frame}: rendered in {total:.2} s (preparation {prepared:.2} s, render {render:.2} s, \
+             writing {writing:.2} s) → {}",
             outputs.exr.display()
         ));
         range_bar.inc(1);
@@ -129,7 +135,12 @@ pub fn run(args: &RenderArgs, shot: &Shot, tile: Option<(usize, usize)>, start: 
         if rendered.is_empty() {
             String::new()
         } else {
-            format!("; {:.2} s a frame, of it {:.2} s preparation", frame_seconds.0 / n, frame_seconds.1 / n)
+            format!(
+                "; {:.2} s a frame, of it {:.2} s preparation and {:.2} s writing",
+                frame_seconds.0 / n,
+                frame_seconds.1 / n,
+                frame_seconds.2 / n
+            )
         }
     ));
     Ok(())

@@ -88,10 +88,10 @@ fn the_written_ocean_renders_as_an_obj_surface() {
 #[test]
 fn bad_input_names_the_problem_and_writes_nothing() {
     let cases: &[(&[&str], &str)] = &[
-        (&["-o", "sea.obj"], "no `#`"),
-        (&["-o", "a#b#.obj"], "more than one run of `#`"),
+        (&["-o", "sea.obj"], "no frame number"),
+        (&["-o", "sea.{fram}.obj"], "unknown field `{fram}`"),
         (&["--frames", "9-2"], "before the first"),
-        (&["--frames", "x"], "not a frame number"),
+        (&["--frames", "x"], "`x` is not a frame"),
         (&["--fps", "0"], "--fps"),
         (&["--set", "surface.ocean.resolution=100"], "surface.ocean.resolution"),
         (&["--set", "surface.ocean.wind_speed=-3"], "surface.ocean.wind_speed"),

@@ -21,7 +21,7 @@ impl Frames {
         for item in text.split(',') {
             let item = item.trim();
             let (range, step) = match item.split_once(['x', 'X']) {
-                Some((r, s)) => {
+                Some((r, s)) if !r.trim().is_empty() && !s.trim().is_empty() => {
                     let step: i64 =
                         s.trim().parse().map_err(|_| format!("`{item}`: the step `{s}` is not an integer"))?;
                     if step < 1 {
@@ -29,7 +29,8 @@ impl Frames {
                     }
                     (r.trim(), step)
                 }
-                None => (item, 1),
+                // No step, or half of one (`x`, `1-5x`): read as a range, which it is not.
+                _ => (item, 1),
             };
             let (first, last) = split_range(range)
                 .ok_or_else(|| format!("`{item}` is not a frame, a range `A-B` or a stepped range `A-BxS`"))?;
@@ -50,6 +51,13 @@ impl Frames {
     /// One frame.
     pub fn single(frame: i64) -> Frames {
         Frames(vec![frame])
+    }
+
+    /// The frames of `list` (any order, repeats dropped); `None` if it is empty.
+    pub fn from_list(mut list: Vec<i64>) -> Option<Frames> {
+        list.sort_unstable();
+        list.dedup();
+        (!list.is_empty()).then_some(Frames(list))
     }
 
     /// The frames, increasing.
@@ -132,6 +140,8 @@ mod tests {
         assert!(err("1-5x0").contains("step must be >= 1"));
         assert!(err("1-5xq").contains("not an integer"));
         assert!(err("a-b").contains("`a-b` is not a frame"));
+        assert!(err("x").contains("`x` is not a frame"));
+        assert!(err("1-5x").contains("`1-5x` is not a frame"));
         assert!(err("1,,2").contains("`` is not a frame"));
         assert!(err("1-99999999").contains("more than"));
     }
@@ -144,5 +154,7 @@ mod tests {
             assert_eq!(Frames::parse(&f.to_string()).unwrap(), f);
         }
         assert_eq!(Frames::parse("1-9x2").unwrap().to_string(), "1,3,5,7,9");
+        assert_eq!(Frames::from_list(vec![3, 1, 2, 2, 7]).unwrap().to_string(), "1-3,7");
+        assert!(Frames::from_list(vec![]).is_none());
     }
 }
