@@ -71,16 +71,7 @@ fn a_centimetre_mesh_warns_why_the_image_is_black() {
     }
 
     // The same sea in metres (scaled by 0.01) renders with light and without a warning.
-    let metres: String = centimetre_obj(40)
-        .lines()
-        .map(|l| match l.strip_prefix("v ") {
-            Some(v) => {
-                let c: Vec<f64> = v.split(' ').map(|x| x.parse::<f64>().unwrap() * 0.01).collect();
-                format!("v {} {} {}\n", c[0], c[1], c[2])
-            }
-            None => format!("{l}\n"),
-        })
-        .collect();
+    let metres = scaled_obj(&centimetre_obj(40), 0.01);
     std::fs::write(dir.path().join("sea.obj"), metres).unwrap();
     let run =
         sunshaft_in(dir.path(), &["render", "scene.toml", "-o", "out.exr", "--set", "camera.position=[0, -5, 0]"]);

@@ -126,16 +126,7 @@ fn a_scene_in_centimetres_renders_as_in_metres() {
                    [water]\nfloor_depth = 9\n[surface]\nobj = \"sea.obj\"\n";
     write_scene(dir.path(), scene_m, Some(&grid_obj()));
     sunshaft_in(dir.path(), &["render", "scene.toml", "-o", "m.exr"]).success();
-    let cm_obj: String = grid_obj()
-        .lines()
-        .map(|l| match l.strip_prefix("v ") {
-            Some(v) => {
-                let c: Vec<f64> = v.split(' ').map(|x| x.parse::<f64>().unwrap() * 100.0).collect();
-                format!("v {} {} {}\n", c[0], c[1], c[2])
-            }
-            None => format!("{l}\n"),
-        })
-        .collect();
+    let cm_obj = scaled_obj(&grid_obj(), 100.0);
     let scene_cm = "units = \"cm\"\n[camera]\nposition = [0, -300, 0]\nlook_at = [0, -100, -500]\nnear = 50\n\
                     width = 32\nheight = 18\n[water]\nfloor_depth = 900\n[surface]\nobj = \"sea.obj\"\n";
     write_scene(dir.path(), scene_cm, Some(&cm_obj));
@@ -195,16 +186,7 @@ fn a_chan_camera_over_an_obj_sequence() {
     let dir = tempdir();
     let chan = "1 0 -300 0 10 0 0 50\n2 0 -300 0 10 20 0 50\n3 0 -300 0 10 40 0 50\n";
     std::fs::write(dir.path().join("cam.chan"), chan).unwrap();
-    let cm_obj: String = grid_obj()
-        .lines()
-        .map(|l| match l.strip_prefix("v ") {
-            Some(v) => {
-                let c: Vec<f64> = v.split(' ').map(|x| x.parse::<f64>().unwrap() * 100.0).collect();
-                format!("v {} {} {}\n", c[0], c[1], c[2])
-            }
-            None => format!("{l}\n"),
-        })
-        .collect();
+    let cm_obj = scaled_obj(&grid_obj(), 100.0);
     for f in 1..=3 {
         std::fs::write(dir.path().join(format!("sea.{f:04}.obj")), &cm_obj).unwrap();
     }

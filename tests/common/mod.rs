@@ -214,6 +214,19 @@ pub fn grid_obj_lines(n: usize) -> Vec<String> {
     lines
 }
 
+/// `obj` with every vertex position multiplied by `factor` (the same mesh in other units).
+pub fn scaled_obj(obj: &str, factor: f64) -> String {
+    obj.lines()
+        .map(|l| match l.strip_prefix("v ") {
+            Some(v) => {
+                let c: Vec<f64> = v.split(' ').map(|x| x.parse::<f64>().unwrap() * factor).collect();
+                format!("v {} {} {}\n", c[0], c[1], c[2])
+            }
+            None => format!("{l}\n"),
+        })
+        .collect()
+}
+
 /// The grid OBJ's text (12×12 cells), each line ended by `\n`.
 pub fn grid_obj() -> String {
     join_lines(&grid_obj_lines(12))
