@@ -24,6 +24,22 @@ enum Phase {
 
 static PHASE: Mutex<Option<Phase>> = Mutex::new(None);
 
+/// Outputs written while the run renders (a deep image streams to its temporary): on an
+/// interrupt, their temporaries are removed before the process ends.
+static STREAMING: Mutex<Vec<std::path::PathBuf>> = Mutex::new(Vec::new());
+
+/// Registers an output whose temporary exists while rendering (see [`STREAMING`]).
+pub fn remove_on_interrupt(path: std::path::PathBuf) {
+    STREAMING.lock().unwrap_or_else(|e| e.into_inner()).push(path);
+}
+
+/// Removes this process's temporaries of the streaming outputs.
+fn remove_streaming() {
+    for p in STREAMING.lock().unwrap_or_else(|e| e.into_inner()).iter() {
+        sunshaft::output::atomic::remove_own_temporaries(p);
+    }
+}
+
 /// Installs the handler for this run (once per process); `bars` are cleared on an interrupt.
 pub fn install(bars: Vec<ProgressBar>) -> anyhow::Result<()> {
     working(bars, String::new());
@@ -33,6 +49,7 @@ pub fn install(bars: Vec<ProgressBar>) -> anyhow::Result<()> {
             Some(Phase::Writing { interrupted }) => *interrupted = true,
             Some(Phase::Working { bars, kept }) => {
                 bars.iter().for_each(ProgressBar::finish_and_clear);
+                remove_streaming();
                 if kept.is_empty() {
                     eprintln!("sunshaft: interrupted: nothing written");
                 } else {

@@ -33,6 +33,10 @@ pub struct RenderArgs {
     /// Do not write the PNG preview.
     #[arg(long, conflicts_with = "png")]
     pub no_png: bool,
+    /// Also write an OpenEXR 2.0 deep image ([deep] in the scene says how); in a shot, a
+    /// pattern like -o's that replaces `shot.deep_output`.
+    #[arg(long, value_name = "FILE")]
+    pub deep: Option<PathBuf>,
     /// Override a scene key, e.g. `--set camera.width=320 --set water.model=thesis`
     /// (repeatable; the value is TOML, or a bare string).
     #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -67,6 +71,9 @@ pub fn run(args: RenderArgs) -> Result<()> {
     if let Some(p) = &args.png {
         check_extension(p, "png", "--png")?;
     }
+    if let Some(d) = &args.deep {
+        check_extension(d, "exr", "--deep")?;
+    }
     let tile = args.tile.as_deref().map(parse_tile).transpose()?;
     let frames = match &args.frames {
         Some(text) => Some(Frames::parse(text).map_err(|e| anyhow::anyhow!("--frames {text}: {e}"))?),
@@ -76,7 +83,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
         Some(path) => file::load_scene(path, &args.set)?,
         None => file::default_scene(&args.set)?,
     };
-    let options = ShotOptions { frames, output: args.output.clone() };
+    let options = ShotOptions { frames, output: args.output.clone(), deep: args.deep.clone() };
     let shot = Shot::new(desc, options)?;
     if !shot.still || tile.is_some() {
         if args.png.is_some() {
@@ -98,8 +105,15 @@ pub fn run(args: RenderArgs) -> Result<()> {
             output.display()
         );
     }
-    atomic::check_writable(&output)?;
-    if let Some(p) = &png_path {
+    let deep_path = shot.deep_output(1);
+    for (a, b) in [(Some(&output), deep_path.as_ref()), (png_path.as_ref(), deep_path.as_ref())] {
+        if let (Some(a), Some(b)) = (a, b)
+            && same_target(a, b)
+        {
+            anyhow::bail!("--deep {}: the deep image would overwrite {}", b.display(), a.display());
+        }
+    }
+    for p in std::iter::once(&output).chain(&png_path).chain(&deep_path) {
         atomic::check_writable(p)?;
     }
     let threads = args.threads.unwrap_or(desc.render.threads);
@@ -116,7 +130,17 @@ pub fn run(args: RenderArgs) -> Result<()> {
     if !args.quiet {
         bar.set_draw_target(ProgressDrawTarget::stderr());
     }
-    let image = sunshaft::render::render(&scene, threads, &|done, _| bar.set_position(done as u64))?;
+    let progress = |done: usize, _| bar.set_position(done as u64);
+    let (image, deep) = match &deep_path {
+        Some(d) => {
+            crate::interrupt::remove_on_interrupt(d.clone());
+            let pool = sunshaft::render::thread_pool(threads)?;
+            let (image, stats, _) = sunshaft::render::deep::render_deep_file(&pool, &scene, d, &progress)
+                .with_context(|| format!("writing {}", d.display()))?;
+            (image, Some((d.clone(), stats)))
+        }
+        None => (sunshaft::render::render(&scene, threads, &progress)?, None),
+    };
     bar.finish_and_clear();
     let rendered = start.elapsed();
     if let Some(w) = reach::dark_image(&scene, &image) {
@@ -145,8 +169,24 @@ pub fn run(args: RenderArgs) -> Result<()> {
             (rendered - prepared).as_secs_f64(),
             png_name.map(|p| format!(" and {p}")).unwrap_or_default(),
         );
+        if let Some((path, stats)) = &deep {
+            eprintln!("sunshaft: {}", describe_deep(path, stats));
+        }
     }
     Ok(())
+}
+
+/// The summary's line about a deep image: its size and samples.
+pub fn describe_deep(path: &Path, s: &sunshaft::output::deep::DeepStats) -> String {
+    format!(
+        "deep {}: {:.1} MB, {} samples, per pixel {} / {:.2} / {} (min / mean / max)",
+        path.display(),
+        s.bytes as f64 / 1e6,
+        s.samples,
+        s.min_per_pixel,
+        s.samples as f64 / s.pixels.max(1) as f64,
+        s.max_per_pixel
+    )
 }
 
 /// The summary's lines about a prepared scene: its surface, and the thesis model's note.

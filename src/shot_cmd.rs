@@ -14,6 +14,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 use sunshaft::output::band::{self, Band};
 use sunshaft::output::{Image, exr, png};
+use sunshaft::render::deep::render_deep_file;
 use sunshaft::render::{band_rows, render_rows_in, thread_pool};
 use sunshaft::scene::{Scene, reach};
 use sunshaft::shot::frames::Frames;
@@ -23,6 +24,7 @@ use sunshaft::shot::{Shot, tile_path};
 struct Outputs {
     exr: PathBuf,
     png: Option<PathBuf>,
+    deep: Option<PathBuf>,
 }
 
 /// Renders `shot` (or band `tile` = (I, N) of each of its frames).
@@ -38,6 +40,9 @@ pub fn run(args: &RenderArgs, shot: &Shot, tile: Option<(usize, usize)>, start: 
         }
     }
     let rows = tile.map_or(0..height, |(i, n)| band_rows(height, i - 1, n));
+    if tile.is_some() && shot.deep_output(shot.frames.as_slice()[0]).is_some() {
+        anyhow::bail!("--tile: deep images are not rendered in bands yet; render the deep output without --tile");
+    }
     let threads = args.threads.unwrap_or(shot.desc.render.threads);
     let pool = thread_pool(threads)?;
 
@@ -102,7 +107,21 @@ pub fn run(args: &RenderArgs, shot: &Shot, tile: Option<(usize, usize)>, start: 
         frame_bar.set_message(frame.to_string());
         frame_bar.set_position(0);
         let progress = |done: usize, _| frame_bar.set_position(done as u64);
-        let (image, _) = render_rows_in(&pool, &scene, rows.clone(), &progress).map_err(|e| frame_error(frame, e))?;
+        let (image, deep) = match &outputs.deep {
+            Some(d) => {
+                if let Some(folder) = d.parent().filter(|f| !f.as_os_str().is_empty()) {
+                    std::fs::create_dir_all(folder)
+                        .with_context(|| format!("creating the folder of {}", d.display()))?;
+                }
+                crate::interrupt::remove_on_interrupt(d.clone());
+                let (image, stats, _) =
+                    render_deep_file(&pool, &scene, d, &progress).map_err(|e| frame_error(frame, e))?;
+                (image, Some(stats))
+            }
+            None => {
+                (render_rows_in(&pool, &scene, rows.clone(), &progress).map_err(|e| frame_error(frame, e))?.0, None)
+            }
+        };
         let rendered_at = clock.elapsed().as_secs_f64();
         if let Some(w) = reach::dark_image(&scene, &image) {
             log(format!("sunshaft: warning: frame {frame}: {w}"));
@@ -123,6 +142,9 @@ pub fn run(args: &RenderArgs, shot: &Shot, tile: Option<(usize, usize)>, start: 
              writing {writing:.2} s) → {}",
             outputs.exr.display()
         ));
+        if let (Some(path), Some(stats)) = (&outputs.deep, &deep) {
+            log(format!("sunshaft: frame {frame}: {}", crate::render_cmd::describe_deep(path, stats)));
+        }
         range_bar.inc(1);
     }
     frame_bar.finish_and_clear();
@@ -163,8 +185,8 @@ fn frame_error(frame: i64, e: sunshaft::Error) -> anyhow::Error {
 fn outputs(shot: &Shot, frame: i64, tile: Option<(usize, usize)>, no_png: bool) -> Outputs {
     let exr = shot.output(frame);
     match tile {
-        Some((i, n)) => Outputs { exr: tile_path(&exr, i, n), png: None },
-        None => Outputs { png: shot.preview(frame).filter(|_| !no_png), exr },
+        Some((i, n)) => Outputs { exr: tile_path(&exr, i, n), png: None, deep: None },
+        None => Outputs { png: shot.preview(frame).filter(|_| !no_png), deep: shot.deep_output(frame), exr },
     }
 }
 
@@ -176,7 +198,11 @@ fn complete(outputs: &Outputs, width: usize, height: usize, band: Option<&Band>)
         None => exr::read_exr(&outputs.exr).is_ok_and(|(image, _)| (image.width, image.height) == (width, height)),
     };
     let png_ok = outputs.png.as_deref().is_none_or(|p| std::fs::metadata(p).is_ok_and(|m| m.len() > 0));
-    (exr_ok && png_ok).then(|| format!("{} is complete", outputs.exr.display()))
+    let deep_ok = outputs
+        .deep
+        .as_deref()
+        .is_none_or(|p| sunshaft::output::deep::read_deep(p).is_ok_and(|d| (d.width, d.height) == (width, height)));
+    (exr_ok && png_ok && deep_ok).then(|| format!("{} is complete", outputs.exr.display()))
 }
 
 /// Writes a frame's outputs, each atomically, creating their folders.

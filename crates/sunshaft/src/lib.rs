@@ -8,6 +8,7 @@
 
 pub mod accel;
 pub mod beam;
+pub mod deep;
 pub mod error;
 pub mod integrate;
 pub mod output;

@@ -22,26 +22,55 @@ static COUNTER: AtomicU64 = AtomicU64::new(0);
 /// The new file gets the default permissions of a newly created file. If `path` is a symbolic
 /// link, the link itself is replaced by the file.
 pub fn write_atomic(path: &Path, write: impl FnOnce(&mut BufWriter<File>) -> Result<()>) -> Result<()> {
-    let folder = check_target(path)?;
-    let (tmp_path, file) = create_temporary(path, &folder)?;
-    // Removes the temporary on every early return (and on a panic in `write`).
-    let mut guard = TempGuard { path: tmp_path, armed: true };
+    let mut file = AtomicFile::create(path)?;
+    write(file.writer())?;
+    file.commit()
+}
 
-    let mut writer = BufWriter::new(file);
-    write(&mut writer)?;
-    let file = writer.into_inner().map_err(|e| Error::io(path, e.into_error()))?;
-    file.sync_all().map_err(|e| Error::io(path, e))?;
-    drop(file);
+/// A file written atomically over time (e.g. a deep image streamed scanline by scanline):
+/// [`AtomicFile::create`] opens the temporary, [`AtomicFile::writer`] writes (and seeks) in
+/// it, [`AtomicFile::commit`] syncs it and renames it onto the target. Dropped without a
+/// commit (an error, a panic), it removes the temporary and leaves the target as it was.
+pub struct AtomicFile {
+    path: PathBuf,
+    folder: PathBuf,
+    writer: BufWriter<File>,
+    guard: TempGuard,
+}
 
-    fs::rename(&guard.path, path).map_err(|e| Error::io(path, e))?;
-    guard.armed = false;
-
-    // Make the rename itself durable. Best effort: not every platform or file system can sync
-    // a folder, and the file is already complete and in place.
-    if let Ok(dir) = File::open(&folder) {
-        let _ = dir.sync_all();
+impl AtomicFile {
+    /// Opens a new temporary for `path` (see [`write_atomic`] for its name and checks).
+    pub fn create(path: &Path) -> Result<AtomicFile> {
+        let folder = check_target(path)?;
+        let (tmp_path, file) = create_temporary(path, &folder)?;
+        Ok(AtomicFile {
+            path: path.to_path_buf(),
+            folder,
+            writer: BufWriter::new(file),
+            guard: TempGuard { path: tmp_path, armed: true },
+        })
     }
-    Ok(())
+
+    /// The temporary's writer (it also seeks).
+    pub fn writer(&mut self) -> &mut BufWriter<File> {
+        &mut self.writer
+    }
+
+    /// Flushes and syncs the temporary and renames it onto the target.
+    pub fn commit(self) -> Result<()> {
+        let AtomicFile { path, folder, writer, mut guard } = self;
+        let file = writer.into_inner().map_err(|e| Error::io(&path, e.into_error()))?;
+        file.sync_all().map_err(|e| Error::io(&path, e))?;
+        drop(file);
+        fs::rename(&guard.path, &path).map_err(|e| Error::io(&path, e))?;
+        guard.armed = false;
+        // Make the rename itself durable. Best effort: not every platform or file system can
+        // sync a folder, and the file is already complete and in place.
+        if let Ok(dir) = File::open(&folder) {
+            let _ = dir.sync_all();
+        }
+        Ok(())
+    }
 }
 
 /// Checks, before an expensive render, that `path` can be written: its folder exists and is
@@ -110,6 +139,21 @@ fn create_temporary(path: &Path, folder: &Path) -> Result<(PathBuf, File)> {
             // A leftover from an earlier process with the same id: try the next number.
             Err(e) if e.kind() == io::ErrorKind::AlreadyExists => continue,
             Err(e) => return Err(Error::io(path, e)),
+        }
+    }
+}
+
+/// Removes this process's temporaries of `path` (an interrupted run's, before it exits:
+/// exiting runs no destructor).
+pub fn remove_own_temporaries(path: &Path) {
+    let folder = path.parent().filter(|f| !f.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let prefix = format!(".{name}.tmp-{}-", std::process::id());
+    if let Ok(entries) = fs::read_dir(folder) {
+        for entry in entries.flatten() {
+            if entry.file_name().to_str().is_some_and(|n| n.starts_with(&prefix)) {
+                let _ = fs::remove_file(entry.path());
+            }
         }
     }
 }

@@ -2,6 +2,7 @@
 
 pub mod atomic;
 pub mod band;
+pub mod deep;
 pub mod exr;
 pub mod png;
 

@@ -13,6 +13,7 @@
 //! integrals). The whole ray path is compiled for the baseline x86-64 and for AVX2, chosen
 //! at run time (`render_tile`, [`packet_width`], [`simd_path`]).
 
+pub mod deep;
 #[cfg(target_arch = "x86_64")]
 pub mod packet;
 
@@ -457,14 +458,41 @@ fn render_tile(
         }
         return;
     }
-    // Per sample: the tile's segment list (`Accel::begin_tile`), then per 8×8 block a
-    // narrower one (`Accel::begin_block`), then packets of 2×2 pixels (four lanes) or two of
-    // them side by side (eight), one ray each (fewer at the tile's edges).
     let width = packet_width(scene);
-    let (bw, bh) = if width == 8 { (4, 2) } else { (2, 2) };
     let tw = x1 - x0;
     px.clear();
     px.resize(tw * (y1 - y0), Rgb::ZERO);
+    let index = |(a, b): (usize, usize)| (b - y0) * tw + a - x0;
+    for_each_packet(tracer, scene, offsets, (x0, x1), (y0, y1), |tracer, packet, at| {
+        let (sample, stats) = tracer.trace_packet_sums(scene, packet, width);
+        for k in 0..packet.len() {
+            px[index(at[k])] += sample[k];
+            tracer.totals.add(&RayTotals::ray(&stats[k]));
+        }
+    });
+    let n = offsets.len() as f64;
+    for p in px.iter_mut() {
+        *p /= n;
+    }
+}
+
+/// Walks a tile's camera rays in packets, as the packet kernels want them: per sub-pixel
+/// sample, the tile's segment list (`Accel::begin_tile`), then per 8×8 block a narrower one
+/// (`Accel::begin_block`), then packets of 2×2 pixels (four lanes) or two of them side by
+/// side (eight), one ray each (fewer at the tile's edges); `visit(tracer, rays, pixels)`
+/// gets each packet's rays and their pixels. Inlined into each caller, with its features.
+#[inline(always)]
+pub(crate) fn for_each_packet(
+    tracer: &mut Tracer,
+    scene: &Scene,
+    offsets: &[(f64, f64)],
+    (x0, x1): (usize, usize),
+    (y0, y1): (usize, usize),
+    mut visit: impl FnMut(&mut Tracer, &[Ray], &[(usize, usize)]),
+) {
+    let width = packet_width(scene);
+    let (bw, bh) = if width == 8 { (4, 2) } else { (2, 2) };
+    let tw = x1 - x0;
     let index = |(a, b): (usize, usize)| (b - y0) * tw + a - x0;
     for &(da, db) in offsets {
         let mut rays = std::mem::take(&mut tracer.tile_rays);
@@ -502,11 +530,7 @@ fn render_tile(
                         for k in 1..n {
                             packet[k] = rays[index(at[k])];
                         }
-                        let (sample, stats) = tracer.trace_packet_sums(scene, &packet[..n], width);
-                        for k in 0..n {
-                            px[index(at[k])] += sample[k];
-                            tracer.totals.add(&RayTotals::ray(&stats[k]));
-                        }
+                        visit(tracer, &packet[..n], &at[..n]);
                     }
                 }
                 scene.accel.end_block(&mut tracer.query);
@@ -515,10 +539,6 @@ fn render_tile(
         tracer.block_rays = block_rays;
         scene.accel.end_tile(&mut tracer.query);
         tracer.tile_rays = rays;
-    }
-    let n = offsets.len() as f64;
-    for p in px.iter_mut() {
-        *p /= n;
     }
 }
 

@@ -14,6 +14,8 @@ pub struct Camera {
     pub width: usize,
     pub height: usize,
     pub near: f64,
+    /// The far plane's depth along the view axis, if any.
+    pub far: Option<f64>,
     pub spp: u32,
 }
 
@@ -32,8 +34,14 @@ impl Camera {
             width: d.width,
             height: d.height,
             near: d.near,
+            far: d.far,
             spp: d.spp,
         }
+    }
+
+    /// The unit view direction (the image's centre).
+    pub fn forward(&self) -> DVec3 {
+        self.forward
     }
 
     /// The unit direction through pixel (i, j) at sub-pixel offset (a, b) ∈ [0,1)²: the
@@ -80,6 +88,7 @@ mod tests {
             width: 200,
             height: 100,
             near: 0.0,
+            far: None,
             spp: 1,
         }
     }

@@ -23,6 +23,8 @@ pub struct SceneDesc {
     pub water: WaterDesc,
     pub surface: SurfaceDesc,
     pub render: RenderDesc,
+    /// `[deep]`: how deep images are made, when one is written.
+    pub deep: crate::deep::DeepSettings,
 }
 
 /// `[camera]`: a pinhole camera under water (SPEC.md, Inputs).
@@ -37,6 +39,8 @@ pub struct CameraDesc {
     pub height: usize,
     /// No scattering is counted closer than this distance (m) to the camera.
     pub near: f64,
+    /// View rays end at this depth along the view axis (m), if set.
+    pub far: Option<f64>,
     /// Samples per pixel, stratified over the pixel (box filter); 1 = the pixel centre.
     pub spp: u32,
 }
@@ -144,6 +148,7 @@ impl SceneDesc {
         }
         let c = &mut self.camera;
         (c.position, c.look_at, c.near) = (c.position * k, c.look_at * k, c.near * k);
+        c.far = c.far.map(|f| f * k);
         if let crate::shot::CameraAnimation::Keys(keys) = &mut self.camera_animation {
             for key in keys {
                 key.position = key.position.map(|p| p * k);

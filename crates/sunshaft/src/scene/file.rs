@@ -10,6 +10,7 @@
 //! commented scene file, in [`EXAMPLE_SCENE`]. Conventions (SPEC.md): y up, the water below
 //! y = 0, lengths in metres, coefficients in 1/m, colours as linear RGB.
 
+mod deep;
 mod keys;
 mod shot;
 mod spans;
@@ -146,7 +147,7 @@ fn override_value(raw: &str) -> Value {
     Value::String(raw.to_string())
 }
 
-const ROOT_KEYS: &[&str] = &["units", "shot", "camera", "sun", "water", "surface", "render"];
+const ROOT_KEYS: &[&str] = &["units", "shot", "camera", "sun", "water", "surface", "render", "deep"];
 const CAMERA_KEYS: &[&str] = &[
     "position",
     "look_at",
@@ -155,6 +156,7 @@ const CAMERA_KEYS: &[&str] = &[
     "width",
     "height",
     "near",
+    "far",
     "spp",
     "keys",
     "chan",
@@ -197,6 +199,7 @@ const ALL_KEYS: &[(&str, &[&str])] = &[
     ("surface.waves", WAVES_KEYS),
     ("surface.ocean", OCEAN_KEYS),
     ("render", RENDER_KEYS),
+    ("deep", deep::DEEP_KEYS),
 ];
 
 /// The whole scene. Top level: `units`, and the tables `[shot]`, `[camera]`, `[sun]`,
@@ -219,6 +222,7 @@ fn scene(ctx: &Ctx, root: &Table, base_dir: &Path) -> Result<SceneDesc> {
         water: water(&Section::new(ctx, "water", s.table("water")?, WATER_KEYS)?)?,
         surface: surface(&Section::new(ctx, "surface", s.table("surface")?, SURFACE_KEYS)?, base_dir)?,
         render: render(&Section::new(ctx, "render", s.table("render")?, RENDER_KEYS)?)?,
+        deep: deep::deep(&Section::new(ctx, "deep", s.table("deep")?, deep::DEEP_KEYS)?)?,
     };
     desc.scale_lengths(units);
     Ok(desc)
@@ -243,6 +247,14 @@ fn camera(s: &Section) -> Result<CameraDesc> {
     // `near`: no scattering is counted closer than this to the camera (m, >= 0; the thesis's
     // workaround for artifacts at the camera). Default 0.
     let near = s.float("near", 0.0, Bound::Ge(0.0))?;
+    // `far`: view rays end at this distance along the view axis (the depth of a far plane,
+    // in scene units, > near), as if an opaque card stood there. Default: none.
+    let far = s.opt_float("far", Bound::Gt(0.0))?;
+    if let Some(f) = far
+        && f <= near
+    {
+        return Err(s.err("far", format!("must be > camera.near ({near}), found {f}")));
+    }
     // `spp`: samples per pixel, any integer >= 1, stratified over the pixel (box filter);
     // 1 = the pixel centre. Default 1.
     let spp = s.int("spp", 1, 1, u64::from(u32::MAX))? as u32;
@@ -260,7 +272,7 @@ fn camera(s: &Section) -> Result<CameraDesc> {
         let involved = [s.key("up"), both[0].clone(), both[1].clone()];
         return Err(s.ctx().err_among(&s.key("up"), &involved, msg));
     }
-    Ok(CameraDesc { position, look_at, up, vertical_fov_deg, width, height, near, spp })
+    Ok(CameraDesc { position, look_at, up, vertical_fov_deg, width, height, near, far, spp })
 }
 
 /// `[sun]`: a directional light, given either as `direction` or as `elevation_deg` and

@@ -180,8 +180,8 @@ impl Scene {
     }
 
     /// The view ray from the camera in unit direction `dir`: from `near` to the floor, the
-    /// attenuation cut-off, or (rising) the height of the surface's highest point, whichever
-    /// comes first. For a direction in the camera's view (the beams end below what it
+    /// attenuation cut-off, the far plane (`camera.far`), or (rising) the height of the
+    /// surface's highest point, whichever comes first. For a direction in the camera's view (the beams end below what it
     /// sees: [`Scene::view_floor`]).
     pub fn ray(&self, dir: DVec3) -> Ray {
         let origin = self.camera.position;
@@ -193,6 +193,13 @@ impl Scene {
         }
         if dir.y > 0.0 {
             r_max = r_max.min((self.y_top - origin.y) / dir.y);
+        }
+        // The far plane: depth `far` along the view axis is r = far / cos(angle to it).
+        if let Some(far) = self.camera.far {
+            let cos = dir.dot(self.camera.forward());
+            if cos > 0.0 {
+                r_max = r_max.min(far / cos);
+            }
         }
         Ray { origin, dir, r_min: self.camera.near, r_max: r_max.max(self.camera.near) }
     }

@@ -29,6 +29,8 @@ pub struct ShotDesc {
     pub version: Version,
     /// The EXR name pattern, relative to `base_dir` (the scene file's folder).
     pub output: Pattern,
+    /// The deep image's name pattern, if one is written.
+    pub deep_output: Option<Pattern>,
     pub base_dir: PathBuf,
     /// Whether a PNG preview goes beside each EXR.
     pub preview: bool,
@@ -62,6 +64,8 @@ pub struct ShotOptions {
     /// `-o`: the output (a pattern in a shot, a plain file name for a still), relative to
     /// the current folder.
     pub output: Option<PathBuf>,
+    /// `--deep`: the deep image (a pattern in a shot), relative to the current folder.
+    pub deep: Option<PathBuf>,
 }
 
 /// A shot prepared for rendering frame by frame.
@@ -80,6 +84,7 @@ pub struct Shot {
     /// Whether a PNG preview goes beside each EXR (a still's is decided by the command line).
     pub preview: bool,
     output: Output,
+    deep: Option<Output>,
     camera: Option<CameraTrack>,
     sun: Option<SunTrack>,
     /// The OBJ file name pattern, when `surface.obj` names a sequence.
@@ -110,10 +115,7 @@ impl Shot {
         let asset = shot.as_ref().map_or_else(|| "sunshaft".to_string(), |s| s.asset.clone());
         let (output, key) = match (&options.output, &shot) {
             (Some(o), _) if still => (Output::File(o.clone()), "-o"),
-            (Some(o), _) => {
-                let pattern = Pattern::parse(&o.to_string_lossy()).map_err(|e| Error::Invalid(format!("-o: {e}")))?;
-                (Output::Pattern { pattern, base: PathBuf::new() }, "-o")
-            }
+            (Some(o), _) => (Output::Pattern { pattern: pattern_option(o, "-o")?, base: PathBuf::new() }, "-o"),
             (None, Some(s)) => (Output::Pattern { pattern: s.output.clone(), base: s.base_dir.clone() }, "shot.output"),
             (None, None) if still => (Output::File(PathBuf::from(STILL_OUTPUT)), "-o"),
             (None, None) => {
@@ -156,7 +158,25 @@ impl Shot {
             _ => None,
         };
         let preview = shot.as_ref().is_some_and(|s| s.preview);
-        let shot = Shot { desc, frames, fps, asset, version, still, preview, output, camera, sun, sequence };
+        let deep = match (&options.deep, &shot) {
+            (Some(d), _) if still => Some(Output::File(d.clone())),
+            (Some(d), _) => Some(Output::Pattern { pattern: pattern_option(d, "--deep")?, base: PathBuf::new() }),
+            (None, Some(s)) => {
+                s.deep_output.clone().map(|pattern| Output::Pattern { pattern, base: s.base_dir.clone() })
+            }
+            (None, None) => None,
+        };
+        if let Some(Output::Pattern { pattern, .. }) = &deep
+            && frames.is_sequence()
+            && !pattern.has_frame()
+        {
+            return Err(Error::Invalid(format!(
+                "the deep output `{}` names one file for {} frames: put the frame number in it",
+                pattern.as_str(),
+                frames.len()
+            )));
+        }
+        let shot = Shot { desc, frames, fps, asset, version, still, preview, output, deep, camera, sun, sequence };
         shot.check_inputs()?;
         Ok(shot)
     }
@@ -224,7 +244,16 @@ impl Shot {
 
     /// The EXR of `frame`.
     pub fn output(&self, frame: i64) -> PathBuf {
-        match &self.output {
+        self.name(&self.output, frame)
+    }
+
+    /// The deep EXR of `frame`, if the shot writes one.
+    pub fn deep_output(&self, frame: i64) -> Option<PathBuf> {
+        self.deep.as_ref().map(|o| self.name(o, frame))
+    }
+
+    fn name(&self, output: &Output, frame: i64) -> PathBuf {
+        match output {
             Output::File(p) => p.clone(),
             Output::Pattern { pattern, base } => base.join(pattern.expand(&self.fields(frame))),
         }
@@ -234,6 +263,11 @@ impl Shot {
     pub fn preview(&self, frame: i64) -> Option<PathBuf> {
         self.preview.then(|| self.output(frame).with_extension("png"))
     }
+}
+
+/// A command-line pattern (`-o`, `--deep`).
+fn pattern_option(path: &Path, option: &str) -> Result<Pattern> {
+    Pattern::parse(&path.to_string_lossy()).map_err(|e| Error::Invalid(format!("{option}: {e}")))
 }
 
 /// `name.exr` → `name.tile3of8.exr`: the file of band `index` (1-based) of `count`.

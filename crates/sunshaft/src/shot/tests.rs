@@ -9,7 +9,7 @@ fn close(a: DVec3, b: DVec3) -> bool {
 /// A shot of `text` (a scene file in `dir`), with `--frames`.
 fn shot_in(dir: &Path, text: &str, frames: Option<&str>) -> Result<Shot> {
     let desc = parse_scene(text, "shot.toml", dir, &[])?;
-    Shot::new(desc, ShotOptions { frames: frames.map(|f| Frames::parse(f).unwrap()), output: None })
+    Shot::new(desc, ShotOptions { frames: frames.map(|f| Frames::parse(f).unwrap()), ..Default::default() })
 }
 
 const WAVES: &str = "[surface.waves]\nresolution = 8\n";

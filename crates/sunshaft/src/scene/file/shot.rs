@@ -13,7 +13,7 @@ use glam::DVec3;
 use std::path::Path;
 use toml::Value;
 
-pub(super) const SHOT_KEYS: &[&str] = &["frames", "fps", "asset", "version", "output", "preview"];
+pub(super) const SHOT_KEYS: &[&str] = &["frames", "fps", "asset", "version", "output", "preview", "deep_output"];
 pub(super) const CAMERA_KEY_KEYS: &[&str] = &["frame", "position", "look_at", "up", "vertical_fov_deg"];
 pub(super) const SUN_KEY_KEYS: &[&str] = &["frame", "direction", "elevation_deg", "azimuth_deg", "irradiance"];
 
@@ -89,7 +89,16 @@ pub(super) fn shot(s: &Section, base_dir: &Path) -> Result<ShotDesc> {
         Some(Value::Boolean(b)) => *b,
         Some(v) => return Err(s.err("preview", format!("expected true or false, found {}", describe(v)))),
     };
-    Ok(ShotDesc { frames, fps, asset, version, output, base_dir: base_dir.to_path_buf(), preview })
+    // `deep_output`: also write a deep image of each frame (see [deep]), named by this
+    // pattern (as `output`). Default: none.
+    let deep_output = match s.opt_str("deep_output")? {
+        None => None,
+        Some(t) if !t.to_ascii_lowercase().ends_with(".exr") => {
+            return Err(s.err("deep_output", format!("must end in .exr (found {t:?})")));
+        }
+        Some(t) => Some(Pattern::parse(t).map_err(|e| s.err("deep_output", e))?),
+    };
+    Ok(ShotDesc { frames, fps, asset, version, output, deep_output, base_dir: base_dir.to_path_buf(), preview })
 }
 
 /// The frame of one key (`[[camera.keys]]`, `[[sun.keys]]`): a number (fractional frames

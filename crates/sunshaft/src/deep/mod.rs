@@ -1,0 +1,228 @@
+//! Deep pixels: the light a pixel's rays scatter toward the camera, kept where along the
+//! view it comes from, for deep compositing (SPEC.md, Outputs; OpenEXR 2.0 deep samples).
+//!
+//! A pixel's rays cross many beams, and the crossed stretches overlap in depth (beams of
+//! neighbouring triangles). They become samples in two steps:
+//!
+//! 1. **Elementary intervals.** Every stretch's light is spread evenly over its depth range
+//!    [z0, z1] (its density value / (z1 − z0)); cut at every stretch's ends, depth splits into
+//!    intervals that no end falls inside, and each gets the light of the stretches over it.
+//!    The intervals never overlap, and their light sums to the pixel's exactly (to rounding).
+//!    A stretch of no depth (a ray grazing a beam) is an interval of no depth.
+//! 2. **Bins.** With `max_samples` = N > 0, consecutive intervals are merged into at most N
+//!    bins, each closed once the light in front of its back reaches the next N-quantile of
+//!    the pixel's light (light summed over R, G and B): each bin holds about 1/N of the
+//!    pixel, so a holdout at any depth, which splits one bin, is off by at most about one
+//!    bin's share. N = 0 keeps every interval.
+//!
+//! Samples have A = 0 (the light is additive): a holdout at depth z keeps the samples in
+//! front of z whole and the one that straddles z in proportion of its depth in front
+//! ([`holdout`], OpenEXR's rule for a volumetric sample of no opacity).
+
+/// A crossed stretch of one ray: its depth range (in output units, [`DeepSettings::z`]) and
+/// its light.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Stretch {
+    pub z0: f64,
+    pub z1: f64,
+    pub rgb: [f64; 3],
+}
+
+/// One deep sample: the light scattered toward the camera between depth `z` and `z_back`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    pub z: f32,
+    pub z_back: f32,
+    pub rgb: [f32; 3],
+}
+
+/// Which distance a sample's depth is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Depth {
+    /// Along the camera's view axis (what most renderers write as Z).
+    Planar,
+    /// Along the pixel's ray.
+    Ray,
+}
+
+/// How deep images are made: `[deep]` of a scene file.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DeepSettings {
+    pub z: Depth,
+    /// At most this many samples per pixel; 0 = every elementary interval.
+    pub max_samples: usize,
+    /// Colour (and alpha) as 16-bit half floats (true) or 32-bit floats; depths are always
+    /// 32-bit.
+    pub half: bool,
+    pub compression: crate::output::deep::Compression,
+}
+
+impl Default for DeepSettings {
+    fn default() -> Self {
+        DeepSettings {
+            z: Depth::Planar,
+            max_samples: 8,
+            half: true,
+            compression: crate::output::deep::Compression::Zips,
+        }
+    }
+}
+
+/// Reusable buffers of [`bin`] (no allocation per pixel).
+#[derive(Debug, Default)]
+pub struct Scratch {
+    /// (depth as ordered bits, end-or-start flag and stretch index): see [`elementary`].
+    events: Vec<(u64, u32)>,
+    density: Vec<[f64; 3]>,
+    intervals: Vec<Interval>,
+}
+
+/// The samples of one pixel from its stretches (any order), into `out` (cleared first),
+/// sorted front to back and never overlapping.
+pub fn bin(stretches: &[Stretch], max_samples: usize, scratch: &mut Scratch, out: &mut Vec<Sample>) {
+    out.clear();
+    elementary(stretches, scratch);
+    let intervals = &scratch.intervals;
+    if max_samples == 0 {
+        out.extend(intervals.iter().map(|i| i.sample()));
+        return;
+    }
+    let total: f64 = intervals.iter().map(Interval::weight).sum();
+    let mut bin: Option<Interval> = None;
+    let mut before = 0.0;
+    let mut quantile = 1;
+    for &interval in intervals {
+        before += interval.weight();
+        let merged = match bin {
+            Some(b) => Interval { z0: b.z0, z1: interval.z1, rgb: std::array::from_fn(|c| b.rgb[c] + interval.rgb[c]) },
+            None => interval,
+        };
+        // Close the bin once the light up to its back reaches the next quantile (the last
+        // bin takes whatever remains).
+        if quantile < max_samples && before >= total * quantile as f64 / max_samples as f64 {
+            out.push(merged.sample());
+            bin = None;
+            while quantile < max_samples && before >= total * quantile as f64 / max_samples as f64 {
+                quantile += 1;
+            }
+        } else {
+            bin = Some(merged);
+        }
+    }
+    out.extend(bin.map(|b| b.sample()));
+}
+
+/// A depth interval and its light, in f64 until it becomes a sample.
+#[derive(Debug, Clone, Copy)]
+struct Interval {
+    z0: f64,
+    z1: f64,
+    rgb: [f64; 3],
+}
+
+impl Interval {
+    fn weight(&self) -> f64 {
+        self.rgb.iter().map(|c| c.max(0.0)).sum()
+    }
+
+    fn sample(&self) -> Sample {
+        Sample { z: self.z0 as f32, z_back: self.z1 as f32, rgb: self.rgb.map(|c| c as f32) }
+    }
+}
+
+/// Orders depths as unsigned integers: the bits of a non-negative f64 (a negative depth, in
+/// front of the camera's plane, cannot occur, and is clamped to 0).
+fn depth_key(z: f64) -> u64 {
+    z.max(0.0).to_bits()
+}
+
+/// The elementary intervals of `stretches` with light (step 1 above), front to back, into
+/// `scratch.intervals`.
+fn elementary(stretches: &[Stretch], scratch: &mut Scratch) {
+    // Events as (depth, flag << 31 | stretch): the flag is 1 for a start, so that at equal
+    // depths ends come first; sorted as plain integers.
+    const START: u32 = 1 << 31;
+    let Scratch { events, density: densities, intervals: out } = scratch;
+    events.clear();
+    densities.clear();
+    out.clear();
+    for (k, s) in stretches.iter().enumerate() {
+        let len = s.z1 - s.z0;
+        densities.push(if len > 0.0 { s.rgb.map(|c| c / len) } else { [0.0; 3] });
+        events.push((depth_key(s.z0), START | k as u32));
+        events.push((depth_key(s.z1.max(s.z0)), k as u32));
+    }
+    events.sort_unstable();
+    let mut density = [0.0f64; 3];
+    let mut open = 0usize;
+    let mut at = f64::NEG_INFINITY;
+    for &(key, tagged) in events.iter() {
+        let (z, k, start) = (f64::from_bits(key), (tagged & !START) as usize, tagged & START != 0);
+        let s = &stretches[k];
+        if z > at && open > 0 {
+            push(out, Interval { z0: at, z1: z, rgb: density.map(|d| d * (z - at)) });
+        }
+        at = at.max(z);
+        if s.z1 > s.z0 {
+            let d = densities[k];
+            if start {
+                open += 1;
+                density = std::array::from_fn(|c| density[c] + d[c]);
+            } else {
+                open -= 1;
+                density = std::array::from_fn(|c| density[c] - d[c]);
+                if open == 0 {
+                    density = [0.0; 3]; // no drift carried past an empty stretch of depth
+                }
+            }
+        } else if start {
+            // A stretch of no depth: light at one depth.
+            push(out, Interval { z0: z, z1: z, rgb: s.rgb });
+        }
+    }
+}
+
+/// Appends `i` if it has light, merging it into the last interval when that one has no
+/// depth at the same place (several zero-depth stretches at one depth).
+fn push(out: &mut Vec<Interval>, i: Interval) {
+    if i.rgb.iter().all(|&c| c == 0.0) {
+        return;
+    }
+    if let Some(last) = out.last_mut()
+        && last.z0 == last.z1
+        && i.z0 == i.z1
+        && last.z0 == i.z0
+    {
+        last.rgb = std::array::from_fn(|c| last.rgb[c] + i.rgb[c]);
+        return;
+    }
+    out.push(i);
+}
+
+/// The sum of a pixel's samples (flattening an image with A = 0 samples).
+pub fn flatten(samples: &[Sample]) -> [f64; 3] {
+    samples.iter().fold([0.0; 3], |acc, s| std::array::from_fn(|c| acc[c] + f64::from(s.rgb[c])))
+}
+
+/// The light in front of an opaque card at depth `z`: the samples whose back is at or in
+/// front of it, plus the straddling one's colour × (z − Z)/(ZBack − Z).
+pub fn holdout(samples: &[Sample], z: f64) -> [f64; 3] {
+    let mut sum = [0.0; 3];
+    for s in samples {
+        let (front, back) = (f64::from(s.z), f64::from(s.z_back));
+        let fraction = if back <= z {
+            1.0
+        } else if front >= z {
+            0.0
+        } else {
+            (z - front) / (back - front)
+        };
+        for (total, &c) in sum.iter_mut().zip(&s.rgb) {
+            *total += fraction * f64::from(c);
+        }
+    }
+    sum
+}
+
+#[cfg(test)]
+mod tests;

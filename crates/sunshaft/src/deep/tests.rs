@@ -1,0 +1,116 @@
+use super::*;
+
+fn samples(stretches: &[Stretch], max: usize) -> Vec<Sample> {
+    let (mut scratch, mut out) = (Scratch::default(), Vec::new());
+    bin(stretches, max, &mut scratch, &mut out);
+    out
+}
+
+fn grey(z0: f64, z1: f64, v: f64) -> Stretch {
+    Stretch { z0, z1, rgb: [v; 3] }
+}
+
+/// The light in front of `z` if every stretch's light is spread evenly over its depth.
+fn even_holdout(stretches: &[Stretch], z: f64) -> [f64; 3] {
+    let mut sum = [0.0; 3];
+    for s in stretches {
+        let f = if s.z1 <= z {
+            1.0
+        } else if s.z0 >= z {
+            0.0
+        } else {
+            (z - s.z0) / (s.z1 - s.z0)
+        };
+        for (total, &c) in sum.iter_mut().zip(&s.rgb) {
+            *total += f * c;
+        }
+    }
+    sum
+}
+
+/// Random stretches: a small LCG, so the test is the same every run.
+fn random_stretches(seed: u64, n: usize) -> Vec<Stretch> {
+    let mut x = seed;
+    let mut next = || {
+        x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (x >> 11) as f64 / (1u64 << 53) as f64
+    };
+    (0..n)
+        .map(|_| {
+            let z0 = 20.0 * next();
+            let len = if next() < 0.05 { 0.0 } else { 3.0 * next() };
+            Stretch { z0, z1: z0 + len, rgb: [next(), 0.5 * next(), 0.1 * next()] }
+        })
+        .collect()
+}
+
+#[test]
+fn overlapping_stretches_by_hand() {
+    // [0, 2] with 2 and [1, 3] with 4: densities 1 and 2.
+    let s = [grey(0.0, 2.0, 2.0), grey(1.0, 3.0, 4.0)];
+    let all = samples(&s, 0);
+    let got: Vec<(f32, f32, f32)> = all.iter().map(|s| (s.z, s.z_back, s.rgb[0])).collect();
+    assert_eq!(got, [(0.0, 1.0, 1.0), (1.0, 2.0, 3.0), (2.0, 3.0, 2.0)]);
+    // Two bins: the light is 6, the first bin closes where 3 is reached (at depth 2).
+    let two: Vec<(f32, f32, f32)> = samples(&s, 2).iter().map(|s| (s.z, s.z_back, s.rgb[0])).collect();
+    assert_eq!(two, [(0.0, 2.0, 4.0), (2.0, 3.0, 2.0)]);
+    let one: Vec<(f32, f32, f32)> = samples(&s, 1).iter().map(|s| (s.z, s.z_back, s.rgb[0])).collect();
+    assert_eq!(one, [(0.0, 3.0, 6.0)]);
+    // A gap of no light is no sample.
+    let gap = samples(&[grey(0.0, 1.0, 1.0), grey(5.0, 6.0, 1.0)], 0);
+    assert_eq!(gap.len(), 2);
+    assert_eq!((gap[0].z_back, gap[1].z), (1.0, 5.0));
+    // A stretch of no depth is a sample of no depth; two at one depth are one.
+    let point = samples(&[grey(2.0, 2.0, 1.0), grey(2.0, 2.0, 0.5), grey(1.0, 3.0, 2.0)], 0);
+    let got: Vec<(f32, f32, f32)> = point.iter().map(|s| (s.z, s.z_back, s.rgb[0])).collect();
+    assert_eq!(got, [(1.0, 2.0, 1.0), (2.0, 2.0, 1.5), (2.0, 3.0, 1.0)]);
+    assert!(samples(&[], 8).is_empty());
+}
+
+#[test]
+fn samples_are_sorted_disjoint_and_flatten_to_the_pixel() {
+    for seed in 0..200 {
+        let s = random_stretches(seed, 1 + (seed as usize * 7) % 300);
+        let want: [f64; 3] = s.iter().fold([0.0; 3], |a, s| std::array::from_fn(|c| a[c] + s.rgb[c]));
+        for max in [0, 1, 2, 8, 16] {
+            let out = samples(&s, max);
+            assert!(max == 0 || out.len() <= max, "seed {seed}: {} samples > {max}", out.len());
+            for w in out.windows(2) {
+                assert!(w[0].z_back <= w[1].z, "seed {seed}, max {max}: overlap {:?} {:?}", w[0], w[1]);
+            }
+            assert!(out.iter().all(|s| s.z <= s.z_back));
+            let flat = flatten(&out);
+            for c in 0..3 {
+                assert!(
+                    (flat[c] - want[c]).abs() <= 1e-6 * want[c].max(1.0),
+                    "seed {seed}, max {max}: {flat:?} vs {want:?}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn a_holdout_is_exact_unmerged_and_within_a_bin_merged() {
+    for seed in 0..100 {
+        let s = random_stretches(1000 + seed, 150);
+        let total: f64 = s.iter().map(|s| s.rgb.iter().sum::<f64>()).sum();
+        let all = samples(&s, 0);
+        let largest = all.iter().map(|s| s.rgb.iter().map(|&c| f64::from(c)).sum::<f64>()).fold(0.0, f64::max);
+        for k in 0..=40 {
+            let z = -1.0 + 24.0 * k as f64 / 40.0;
+            let want = even_holdout(&s, z);
+            let got = holdout(&all, z);
+            for c in 0..3 {
+                assert!((got[c] - want[c]).abs() <= 1e-5 * total, "seed {seed} z {z}: {got:?} vs {want:?}");
+            }
+            for max in [4, 8, 16] {
+                let got = holdout(&samples(&s, max), z);
+                let off: f64 = (0..3).map(|c| (got[c] - want[c]).abs()).sum();
+                // One bin: a 1/max share of the light and the interval that overshoots it.
+                let bound = total / max as f64 + largest + 1e-5 * total;
+                assert!(off <= bound, "seed {seed}, max {max}, z {z}: off by {off} > {bound}");
+            }
+        }
+    }
+}

@@ -1,0 +1,139 @@
+//! The byte codings of OpenEXR's lossless compressions, as the OpenEXR library applies them
+//! to deep chunks (its sample count table and its sample data, each on its own): the bytes
+//! are interleaved (the even-indexed bytes, then the odd ones), then delta-coded
+//! (each byte minus the one before, plus 128, modulo 256; the first as is), then
+//! run-length coded (RLE) or deflated into a zlib stream (ZIPS). A block whose coding is not
+//! smaller than the raw bytes is stored raw: the reader tells by its size.
+//!
+//! Written here by hand: the `exr` crate has these codings but does not expose them, and
+//! they are a few lines each. zlib itself comes from the `flate2` crate.
+
+use std::io::{Read, Write};
+
+/// Interleaves and delta-codes `raw` (the first two steps above).
+pub fn predict(raw: &[u8]) -> Vec<u8> {
+    let half = raw.len().div_ceil(2);
+    let mut out = vec![0u8; raw.len()];
+    for (i, &b) in raw.iter().enumerate() {
+        out[if i % 2 == 0 { i / 2 } else { half + i / 2 }] = b;
+    }
+    let mut previous = out.first().copied().unwrap_or(0);
+    for b in out.iter_mut().skip(1) {
+        let current = *b;
+        *b = current.wrapping_sub(previous).wrapping_add(128);
+        previous = current;
+    }
+    out
+}
+
+/// Undoes [`predict`].
+pub fn unpredict(coded: &[u8]) -> Vec<u8> {
+    let mut t = coded.to_vec();
+    for i in 1..t.len() {
+        t[i] = t[i - 1].wrapping_add(t[i]).wrapping_sub(128);
+    }
+    let half = t.len().div_ceil(2);
+    (0..t.len()).map(|i| if i % 2 == 0 { t[i / 2] } else { t[half + i / 2] }).collect()
+}
+
+/// OpenEXR's run-length coding: a run of 3 to 128 equal bytes as (length − 1, byte); other
+/// bytes as (−count, count bytes), at most 127 at a time.
+pub fn rle(data: &[u8]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(data.len() + data.len() / 64 + 2);
+    let mut i = 0;
+    while i < data.len() {
+        let mut run = 1;
+        while i + run < data.len() && data[i + run] == data[i] && run < 128 {
+            run += 1;
+        }
+        if run >= 3 {
+            out.push((run - 1) as u8);
+            out.push(data[i]);
+            i += run;
+            continue;
+        }
+        // Literals up to the next run of three (or 127 of them).
+        let start = i;
+        while i < data.len() && i - start < 127 {
+            if i + 2 < data.len() && data[i] == data[i + 1] && data[i] == data[i + 2] {
+                break;
+            }
+            i += 1;
+        }
+        out.push((-((i - start) as i32)) as i8 as u8);
+        out.extend_from_slice(&data[start..i]);
+    }
+    out
+}
+
+/// Undoes [`rle`]; `None` if the coding is malformed or does not give `expected` bytes.
+pub fn unrle(coded: &[u8], expected: usize) -> Option<Vec<u8>> {
+    let mut out = Vec::with_capacity(expected);
+    let mut i = 0;
+    while i < coded.len() {
+        let count = coded[i] as i8;
+        i += 1;
+        if count < 0 {
+            let n = usize::from(count.unsigned_abs());
+            out.extend_from_slice(coded.get(i..i + n)?);
+            i += n;
+        } else {
+            out.extend(std::iter::repeat_n(*coded.get(i)?, count as usize + 1));
+            i += 1;
+        }
+        if out.len() > expected {
+            return None;
+        }
+    }
+    (out.len() == expected).then_some(out)
+}
+
+/// A zlib stream of `data`.
+pub fn deflate(data: &[u8]) -> Vec<u8> {
+    let mut e = flate2::write::ZlibEncoder::new(Vec::with_capacity(data.len() / 2 + 64), flate2::Compression::new(4));
+    // Writing into a Vec cannot fail.
+    e.write_all(data).expect("in memory");
+    e.finish().expect("in memory")
+}
+
+/// Inflates a zlib stream that must give exactly `expected` bytes.
+pub fn inflate(coded: &[u8], expected: usize) -> Option<Vec<u8>> {
+    let mut out = Vec::with_capacity(expected);
+    let mut d = flate2::read::ZlibDecoder::new(coded).take(expected as u64 + 1);
+    d.read_to_end(&mut out).ok()?;
+    (out.len() == expected).then_some(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn codings_round_trip() {
+        let samples: Vec<Vec<u8>> = vec![
+            vec![],
+            vec![7],
+            vec![1, 0, 0, 0, 3, 0, 0, 0],
+            (0..1000u32).flat_map(|i| (i / 7).to_le_bytes()).collect(),
+            (0..777u32).map(|i| (i.wrapping_mul(2654435761) >> 13) as u8).collect(),
+            vec![9; 300],
+        ];
+        for raw in samples {
+            assert_eq!(unpredict(&predict(&raw)), raw);
+            let p = predict(&raw);
+            assert_eq!(unrle(&rle(&p), p.len()).as_deref(), Some(&p[..]));
+            assert_eq!(inflate(&deflate(&p), p.len()).as_deref(), Some(&p[..]));
+        }
+    }
+
+    #[test]
+    fn the_sample_count_table_codes_as_the_openexr_library_does() {
+        // The cumulative counts [1, 3] as the OpenEXR library writes them with RLE.
+        let raw = [1, 0, 0, 0, 3, 0, 0, 0];
+        assert_eq!(predict(&raw), [0x01, 0x7f, 0x83, 0x7d, 0x80, 0x80, 0x80, 0x80]);
+        assert_eq!(rle(&predict(&raw)), [0xfc, 0x01, 0x7f, 0x83, 0x7d, 0x03, 0x80]);
+        assert!(unrle(&[0x05], 6).is_none(), "a run without its byte");
+        assert!(unrle(&[0x03, 0x80], 3).is_none(), "too many bytes");
+        assert!(inflate(b"not zlib", 4).is_none());
+    }
+}
