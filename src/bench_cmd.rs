@@ -17,7 +17,7 @@ pub struct BenchArgs {
     #[arg(long, default_value_t = 1)]
     pub stride: usize,
     /// Which parts to run.
-    #[arg(long, value_delimiter = ',', default_value = "production,ratio,scaling")]
+    #[arg(long, value_delimiter = ',', default_value = "production,ratio,scaling,deep")]
     pub parts: Vec<String>,
     /// Worker threads (0 = one per core).
     #[arg(long, default_value_t = 0)]
@@ -92,6 +92,12 @@ fn run_to(overrides: &[String], threads: usize, exr: Option<&std::path::Path>) -
 
 fn run(overrides: &[String], threads: usize) -> Result<Run> {
     run_to(overrides, threads, None)
+}
+
+/// Resets the peak resident memory (Linux: writing 5 to clear_refs), so that the next
+/// [`peak_memory_mb`] measures what comes after.
+fn reset_peak_memory() {
+    let _ = std::fs::write("/proc/self/clear_refs", "5");
 }
 
 /// Peak resident memory of this process (Linux: VmHWM), in MB.
@@ -195,6 +201,9 @@ pub fn run_bench(args: BenchArgs) -> Result<()> {
             );
         }
     }
+    if want("deep") {
+        deep_part(&args)?;
+    }
     if want("scaling") {
         println!("\n## Scaling (physical, bvh, exact)");
         let mut by_tris = Vec::new();
@@ -224,6 +233,66 @@ pub fn run_bench(args: BenchArgs) -> Result<()> {
             exponent(&by_pixels)
         );
     }
+    Ok(())
+}
+
+/// The deep part: the flat render against the same frame with a deep image (rendered in one
+/// pass, streamed to a file), on the production frame (max_samples 8 and 16) and the default
+/// scene (also 0: every stretch).
+fn deep_part(args: &BenchArgs) -> Result<()> {
+    let stride = args.stride.max(1);
+    let dir = tempfile::tempdir()?;
+    let pool = sunshaft::render::thread_pool(args.threads)?;
+    let cases: [(&str, Vec<String>, &[usize]); 2] = [
+        ("production frame (physical)", production("physical", 1920 / stride, 1080 / stride), &[8, 16]),
+        ("default scene (960×540)", Vec::new(), &[0, 8, 16]),
+    ];
+    for (name, overrides, maxima) in cases {
+        println!("\n## Deep output: {name}");
+        println!(
+            "max_samples  render   ×flat  EXR+deep write  whole job  deep file     samples  per pixel (min/mean/max)  peak memory"
+        );
+        reset_peak_memory();
+        let scene = Scene::load(file::default_scene(&overrides)?)?;
+        let clock = Instant::now();
+        let (image, _) = sunshaft::render::render_rows_in(&pool, &scene, 0..scene.camera.height, &|_, _| {})?;
+        let flat = clock.elapsed().as_secs_f64();
+        let clock = Instant::now();
+        sunshaft::output::exr::write_exr(&dir.path().join("flat.exr"), &image)?;
+        let write = clock.elapsed().as_secs_f64();
+        let mb = peak_memory_mb().unwrap_or(0.0);
+        println!(
+            "flat         {flat:>6.2} s  1.00  {write:>12.2} s  {:>7.2} s  -             -        -                         {mb:.0} MB",
+            flat + write
+        );
+        for &max in maxima {
+            let mut o = overrides.clone();
+            o.push(format!("deep.max_samples={max}"));
+            let scene = Scene::load(file::default_scene(&o)?)?;
+            reset_peak_memory();
+            let deep = dir.path().join(format!("deep{max}.exr"));
+            let clock = Instant::now();
+            let (image, stats, _) = sunshaft::render::deep::render_deep_file(&pool, &scene, &deep, &|_, _| {})?;
+            let render = clock.elapsed().as_secs_f64();
+            let clock = Instant::now();
+            sunshaft::output::exr::write_exr(&dir.path().join("flat.exr"), &image)?;
+            let write = clock.elapsed().as_secs_f64();
+            println!(
+                "{max:>11}  {render:>6.2} s  {:.2}  {write:>12.2} s  {:>7.2} s  {:>8.1} MB  {:>10}  {} / {:.2} / {}  {:>22.0} MB",
+                render / flat,
+                render + write,
+                stats.bytes as f64 / 1e6,
+                stats.samples,
+                stats.min_per_pixel,
+                stats.samples as f64 / stats.pixels.max(1) as f64,
+                stats.max_per_pixel,
+                peak_memory_mb().unwrap_or(0.0)
+            );
+        }
+    }
+    println!(
+        "(the deep render includes writing the deep file, streamed as it goes; \"EXR+deep write\" is the flat EXR)"
+    );
     Ok(())
 }
 

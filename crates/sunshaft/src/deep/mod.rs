@@ -9,11 +9,14 @@
 //!    intervals that no end falls inside, and each gets the light of the stretches over it.
 //!    The intervals never overlap, and their light sums to the pixel's exactly (to rounding).
 //!    A stretch of no depth (a ray grazing a beam) is an interval of no depth.
-//! 2. **Bins.** With `max_samples` = N > 0, consecutive intervals are merged into at most N
-//!    bins, each closed once the light in front of its back reaches the next N-quantile of
-//!    the pixel's light (light summed over R, G and B): each bin holds about 1/N of the
-//!    pixel, so a holdout at any depth, which splits one bin, is off by at most about one
-//!    bin's share. N = 0 keeps every interval.
+//! 2. **Bins.** With `max_samples` = N > 0, the pixel's depth range is cut into 16·N equal
+//!    buckets (at most 256), each stretch's light spread into the buckets it overlaps (as
+//!    above, evenly over its depth), and consecutive buckets merged into at most N bins,
+//!    each closed once the light in front of its back reaches the next N-quantile of the
+//!    pixel's light (summed over R, G and B): each bin holds about 1/N of the pixel, so a
+//!    holdout at any depth, which splits one bin, is off by at most that bin's light. A bin's
+//!    Z and ZBack are where light begins and ends in it. No sort: linear in the stretches.
+//!    N = 0 keeps every elementary interval (sorted: n log n).
 //!
 //! Samples have A = 0 (the light is additive): a holdout at depth z keeps the samples in
 //! front of z whole and the one that straddles z in proportion of its depth in front
@@ -75,23 +78,27 @@ pub struct Scratch {
     events: Vec<(u64, u32)>,
     density: Vec<[f64; 3]>,
     intervals: Vec<Interval>,
+    /// The buckets of [`buckets`]: their light and where light begins and ends in them.
+    light: Vec<[f64; 3]>,
+    begins: Vec<f64>,
+    ends: Vec<f64>,
 }
 
 /// The samples of one pixel from its stretches (any order), into `out` (cleared first),
 /// sorted front to back and never overlapping.
 pub fn bin(stretches: &[Stretch], max_samples: usize, scratch: &mut Scratch, out: &mut Vec<Sample>) {
     out.clear();
-    elementary(stretches, scratch);
-    let intervals = &scratch.intervals;
     if max_samples == 0 {
-        out.extend(intervals.iter().map(|i| i.sample()));
+        elementary(stretches, scratch);
+        out.extend(scratch.intervals.iter().map(|i| i.sample()));
         return;
     }
-    let total: f64 = intervals.iter().map(Interval::weight).sum();
+    buckets(stretches, max_samples, scratch);
+    let total: f64 = scratch.intervals.iter().map(Interval::weight).sum();
     let mut bin: Option<Interval> = None;
     let mut before = 0.0;
     let mut quantile = 1;
-    for &interval in intervals {
+    for &interval in &scratch.intervals {
         before += interval.weight();
         let merged = match bin {
             Some(b) => Interval { z0: b.z0, z1: interval.z1, rgb: std::array::from_fn(|c| b.rgb[c] + interval.rgb[c]) },
@@ -110,6 +117,51 @@ pub fn bin(stretches: &[Stretch], max_samples: usize, scratch: &mut Scratch, out
         }
     }
     out.extend(bin.map(|b| b.sample()));
+}
+
+/// The buckets of step 2 with light, front to back, into `scratch.intervals` (each from
+/// where light begins in it to where it ends).
+fn buckets(stretches: &[Stretch], max_samples: usize, scratch: &mut Scratch) {
+    let (lo, hi) =
+        stretches.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), s| (lo.min(s.z0), hi.max(s.z1)));
+    let n = (16 * max_samples).clamp(16, 256);
+    let Scratch { light, begins, ends, intervals, .. } = scratch;
+    intervals.clear();
+    if stretches.is_empty() {
+        return;
+    }
+    light.clear();
+    light.resize(n, [0.0; 3]);
+    begins.clear();
+    begins.resize(n, f64::INFINITY);
+    ends.clear();
+    ends.resize(n, f64::NEG_INFINITY);
+    let width = (hi - lo) / n as f64;
+    let per_depth = if width > 0.0 { 1.0 / width } else { 0.0 };
+    // `as usize` saturates: a depth a rounding below `lo` is bucket 0.
+    let bucket = |z: f64| (((z - lo) * per_depth) as usize).min(n - 1);
+    let edge = |b: usize| lo + b as f64 * width;
+    for s in stretches {
+        let len = s.z1 - s.z0;
+        let (b0, b1) = (bucket(s.z0), bucket(s.z1));
+        if b0 == b1 {
+            // Most stretches: within one bucket.
+            light[b0] = std::array::from_fn(|c| light[b0][c] + s.rgb[c]);
+            begins[b0] = begins[b0].min(s.z0);
+            ends[b0] = ends[b0].max(s.z1);
+            continue;
+        }
+        for b in b0..=b1 {
+            let (from, to) = if b0 == b1 { (s.z0, s.z1) } else { (s.z0.max(edge(b)), s.z1.min(edge(b + 1))) };
+            let fraction = if b0 == b1 || len <= 0.0 { 1.0 } else { (to - from).max(0.0) / len };
+            light[b] = std::array::from_fn(|c| light[b][c] + fraction * s.rgb[c]);
+            begins[b] = begins[b].min(from);
+            ends[b] = ends[b].max(to);
+        }
+    }
+    for b in 0..n {
+        push(intervals, Interval { z0: begins[b], z1: ends[b], rgb: light[b] });
+    }
 }
 
 /// A depth interval and its light, in f64 until it becomes a sample.
@@ -142,7 +194,7 @@ fn elementary(stretches: &[Stretch], scratch: &mut Scratch) {
     // Events as (depth, flag << 31 | stretch): the flag is 1 for a start, so that at equal
     // depths ends come first; sorted as plain integers.
     const START: u32 = 1 << 31;
-    let Scratch { events, density: densities, intervals: out } = scratch;
+    let Scratch { events, density: densities, intervals: out, .. } = scratch;
     events.clear();
     densities.clear();
     out.clear();

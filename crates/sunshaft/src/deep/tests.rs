@@ -51,9 +51,10 @@ fn overlapping_stretches_by_hand() {
     let all = samples(&s, 0);
     let got: Vec<(f32, f32, f32)> = all.iter().map(|s| (s.z, s.z_back, s.rgb[0])).collect();
     assert_eq!(got, [(0.0, 1.0, 1.0), (1.0, 2.0, 3.0), (2.0, 3.0, 2.0)]);
-    // Two bins: the light is 6, the first bin closes where 3 is reached (at depth 2).
+    // Two bins: the light is 6, the first bin closes at the first of the 32 bucket edges
+    // (3/32 apart) where 3 is reached: at 18·3/32 = 1.6875, with 1 + 3·0.6875 = 3.0625.
     let two: Vec<(f32, f32, f32)> = samples(&s, 2).iter().map(|s| (s.z, s.z_back, s.rgb[0])).collect();
-    assert_eq!(two, [(0.0, 2.0, 4.0), (2.0, 3.0, 2.0)]);
+    assert_eq!(two, [(0.0, 1.6875, 3.0625), (1.6875, 3.0, 2.9375)]);
     let one: Vec<(f32, f32, f32)> = samples(&s, 1).iter().map(|s| (s.z, s.z_back, s.rgb[0])).collect();
     assert_eq!(one, [(0.0, 3.0, 6.0)]);
     // A gap of no light is no sample.
@@ -105,11 +106,25 @@ fn a_holdout_is_exact_unmerged_and_within_a_bin_merged() {
                 assert!((got[c] - want[c]).abs() <= 1e-5 * total, "seed {seed} z {z}: {got:?} vs {want:?}");
             }
             for max in [4, 8, 16] {
-                let got = holdout(&samples(&s, max), z);
+                let merged = samples(&s, max);
+                let got = holdout(&merged, z);
                 let off: f64 = (0..3).map(|c| (got[c] - want[c]).abs()).sum();
-                // One bin: a 1/max share of the light and the interval that overshoots it.
-                let bound = total / max as f64 + largest + 1e-5 * total;
-                assert!(off <= bound, "seed {seed}, max {max}, z {z}: off by {off} > {bound}");
+                // Off by at most the light of the bin that straddles z ...
+                let straddling: f64 = merged
+                    .iter()
+                    .filter(|m| f64::from(m.z) < z && z < f64::from(m.z_back))
+                    .map(|m| m.rgb.iter().map(|&c| f64::from(c)).sum::<f64>())
+                    .sum();
+                assert!(off <= straddling + 1e-5 * total, "seed {seed}, max {max}, z {z}: off by {off} > {straddling}");
+                // ... and each bin is about a 1/max share (and one bucket, 1/(16·max) of the
+                // depth, or the largest interval, over it).
+                for m in &merged {
+                    let light: f64 = m.rgb.iter().map(|&c| f64::from(c)).sum();
+                    assert!(
+                        light <= 1.6 * total / max as f64 + largest,
+                        "seed {seed}, max {max}: a bin of {light} of {total}"
+                    );
+                }
             }
         }
     }
