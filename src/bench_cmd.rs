@@ -253,10 +253,13 @@ fn deep_part(args: &BenchArgs) -> Result<()> {
             "max_samples  render   ×flat  EXR+deep write  whole job  deep file     samples  per pixel (min/mean/max)  peak memory"
         );
         reset_peak_memory();
+        // The flat frame's scene is dropped before the deep ones load (one scene at a time,
+        // as in a process of its own).
         let scene = Scene::load(file::default_scene(&overrides)?)?;
         let clock = Instant::now();
         let (image, _) = sunshaft::render::render_rows_in(&pool, &scene, 0..scene.camera.height, &|_, _| {})?;
         let flat = clock.elapsed().as_secs_f64();
+        drop(scene);
         let clock = Instant::now();
         sunshaft::output::exr::write_exr(&dir.path().join("flat.exr"), &image)?;
         let write = clock.elapsed().as_secs_f64();
@@ -268,8 +271,8 @@ fn deep_part(args: &BenchArgs) -> Result<()> {
         for &max in maxima {
             let mut o = overrides.clone();
             o.push(format!("deep.max_samples={max}"));
-            let scene = Scene::load(file::default_scene(&o)?)?;
             reset_peak_memory();
+            let scene = Scene::load(file::default_scene(&o)?)?;
             let deep = dir.path().join(format!("deep{max}.exr"));
             let clock = Instant::now();
             let (image, stats, _) = sunshaft::render::deep::render_deep_file(&pool, &scene, &deep, &|_, _| {})?;

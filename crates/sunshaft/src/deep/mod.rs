@@ -9,8 +9,8 @@
 //!    intervals that no end falls inside, and each gets the light of the stretches over it.
 //!    The intervals never overlap, and their light sums to the pixel's exactly (to rounding).
 //!    A stretch of no depth (a ray grazing a beam) is an interval of no depth.
-//! 2. **Bins.** With `max_samples` = N > 0, the pixel's depth range is cut into 16·N equal
-//!    buckets (at most 256), each stretch's light spread into the buckets it overlaps (as
+//! 2. **Bins.** With `max_samples` = N > 0, the pixel's depth range is cut into 8·N equal
+//!    buckets (16 to 256), each stretch's light spread into the buckets it overlaps (as
 //!    above, evenly over its depth), and consecutive buckets merged into at most N bins,
 //!    each closed once the light in front of its back reaches the next N-quantile of the
 //!    pixel's light (summed over R, G and B): each bin holds about 1/N of the pixel, so a
@@ -124,7 +124,7 @@ pub fn bin(stretches: &[Stretch], max_samples: usize, scratch: &mut Scratch, out
 fn buckets(stretches: &[Stretch], max_samples: usize, scratch: &mut Scratch) {
     let (lo, hi) =
         stretches.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), s| (lo.min(s.z0), hi.max(s.z1)));
-    let n = (16 * max_samples).clamp(16, 256);
+    let n = (8 * max_samples).clamp(16, 256);
     let Scratch { light, begins, ends, intervals, .. } = scratch;
     intervals.clear();
     if stretches.is_empty() {

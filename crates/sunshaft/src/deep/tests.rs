@@ -51,8 +51,8 @@ fn overlapping_stretches_by_hand() {
     let all = samples(&s, 0);
     let got: Vec<(f32, f32, f32)> = all.iter().map(|s| (s.z, s.z_back, s.rgb[0])).collect();
     assert_eq!(got, [(0.0, 1.0, 1.0), (1.0, 2.0, 3.0), (2.0, 3.0, 2.0)]);
-    // Two bins: the light is 6, the first bin closes at the first of the 32 bucket edges
-    // (3/32 apart) where 3 is reached: at 18·3/32 = 1.6875, with 1 + 3·0.6875 = 3.0625.
+    // Two bins: the light is 6, the first bin closes at the first of the 16 bucket edges
+    // (3/16 apart) where 3 is reached: at 9·3/16 = 1.6875, with 1 + 3·0.6875 = 3.0625.
     let two: Vec<(f32, f32, f32)> = samples(&s, 2).iter().map(|s| (s.z, s.z_back, s.rgb[0])).collect();
     assert_eq!(two, [(0.0, 1.6875, 3.0625), (1.6875, 3.0, 2.9375)]);
     let one: Vec<(f32, f32, f32)> = samples(&s, 1).iter().map(|s| (s.z, s.z_back, s.rgb[0])).collect();
@@ -116,7 +116,7 @@ fn a_holdout_is_exact_unmerged_and_within_a_bin_merged() {
                     .map(|m| m.rgb.iter().map(|&c| f64::from(c)).sum::<f64>())
                     .sum();
                 assert!(off <= straddling + 1e-5 * total, "seed {seed}, max {max}, z {z}: off by {off} > {straddling}");
-                // ... and each bin is about a 1/max share (and one bucket, 1/(16·max) of the
+                // ... and each bin is about a 1/max share (and one bucket, 1/(8·max) of the
                 // depth, or the largest interval, over it).
                 for m in &merged {
                     let light: f64 = m.rgb.iter().map(|&c| f64::from(c)).sum();

@@ -60,27 +60,25 @@ pub fn render_deep_rows_in(
     for (&(x0, y0), (tile, t)) in tiles.iter().zip(results) {
         totals.add(&t);
         let tw = (x0 + TILE).min(w) - x0;
-        for (k, px) in tile.pixels.iter().enumerate() {
+        let mut at = 0;
+        for (k, (&count, flat)) in tile.counts.iter().zip(&tile.flat).enumerate() {
             let (i, j) = (x0 + k % tw, y0 + k / tw - top);
-            image.pixels[j * w + i] = px.flat;
-            deep_rows.counts[j].push(px.samples.len() as u32);
-            deep_rows.samples[j].extend_from_slice(&px.samples);
+            image.pixels[j * w + i] = *flat;
+            deep_rows.counts[j].push(count);
+            deep_rows.samples[j].extend_from_slice(&tile.samples[at..at + count as usize]);
+            at += count as usize;
         }
     }
     Ok((image, deep_rows, totals))
 }
 
-/// One pixel of a deep tile.
-#[derive(Debug, Clone, Default)]
-struct DeepPixel {
-    flat: [f32; 3],
-    samples: Vec<Sample>,
-}
-
-/// The pixels of a tile, row by row.
+/// The pixels of a tile, row by row: each one's flat value and sample count, and the
+/// samples one pixel after the other (three allocations a tile, none a pixel).
 #[derive(Debug, Default)]
 struct DeepTile {
-    pixels: Vec<DeepPixel>,
+    flat: Vec<[f32; 3]>,
+    counts: Vec<u32>,
+    samples: Vec<Sample>,
 }
 
 /// A worker's buffers, kept from tile to tile.
@@ -140,17 +138,21 @@ fn deep_tile(
             }
         });
     }
-    let bins = &mut scratch.bins;
-    let pixels = stretches[..tw * (y1 - y0)]
-        .iter()
-        .map(|list| {
-            let flat = list.iter().fold([0.0f64; 3], |acc, s| std::array::from_fn(|c| acc[c] + s.rgb[c]));
-            let mut samples = Vec::with_capacity(settings.max_samples.clamp(1, 16));
-            deep::bin(list, settings.max_samples, bins, &mut samples);
-            DeepPixel { flat: flat.map(|c| c as f32), samples }
-        })
-        .collect();
-    DeepTile { pixels }
+    let n = tw * (y1 - y0);
+    let mut tile = DeepTile {
+        flat: Vec::with_capacity(n),
+        counts: Vec::with_capacity(n),
+        samples: Vec::with_capacity(n * settings.max_samples.clamp(1, 16)),
+    };
+    let mut samples = Vec::new();
+    for list in &stretches[..n] {
+        let flat = list.iter().fold([0.0f64; 3], |acc, s| std::array::from_fn(|c| acc[c] + s.rgb[c]));
+        deep::bin(list, settings.max_samples, &mut scratch.bins, &mut samples);
+        tile.flat.push(flat.map(|c| c as f32));
+        tile.counts.push(samples.len() as u32);
+        tile.samples.extend_from_slice(&samples);
+    }
+    tile
 }
 
 /// Renders `scene` flat and deep, streaming the deep image to `path` band by band (one row
