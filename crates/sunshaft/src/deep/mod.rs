@@ -93,80 +93,149 @@ pub fn bin(stretches: &[Stretch], max_samples: usize, scratch: &mut Scratch, out
         out.extend(scratch.intervals.iter().map(|i| i.sample()));
         return;
     }
-    buckets(stretches, max_samples, scratch);
-    let total: f64 = scratch.intervals.iter().map(Interval::weight).sum();
-    let mut bin: Option<Interval> = None;
-    let mut before = 0.0;
-    let mut quantile = 1;
-    for &interval in &scratch.intervals {
-        before += interval.weight();
-        let merged = match bin {
-            Some(b) => Interval { z0: b.z0, z1: interval.z1, rgb: std::array::from_fn(|c| b.rgb[c] + interval.rgb[c]) },
-            None => interval,
-        };
-        // Close the bin once the light up to its back reaches the next quantile (the last
-        // bin takes whatever remains).
-        if quantile < max_samples && before >= total * quantile as f64 / max_samples as f64 {
-            out.push(merged.sample());
-            bin = None;
-            while quantile < max_samples && before >= total * quantile as f64 / max_samples as f64 {
-                quantile += 1;
-            }
-        } else {
-            bin = Some(merged);
-        }
-    }
-    out.extend(bin.map(|b| b.sample()));
-}
-
-/// The buckets of step 2 with light, front to back, into `scratch.intervals` (each from
-/// where light begins in it to where it ends).
-fn buckets(stretches: &[Stretch], max_samples: usize, scratch: &mut Scratch) {
     let (lo, hi) =
         stretches.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), s| (lo.min(s.z0), hi.max(s.z1)));
-    let n = (8 * max_samples).clamp(16, 256);
     let Scratch { light, begins, ends, intervals, .. } = scratch;
-    intervals.clear();
-    if stretches.is_empty() {
-        return;
-    }
-    light.clear();
-    light.resize(n, [0.0; 3]);
-    begins.clear();
-    begins.resize(n, f64::INFINITY);
-    ends.clear();
-    ends.resize(n, f64::NEG_INFINITY);
-    let width = (hi - lo) / n as f64;
-    let per_depth = if width > 0.0 { 1.0 / width } else { 0.0 };
-    // `as usize` saturates: a depth a rounding below `lo` is bucket 0.
-    let bucket = |z: f64| (((z - lo) * per_depth) as usize).min(n - 1);
-    let edge = |b: usize| lo + b as f64 * width;
+    let mut buckets = Buckets::new(lo, hi, bucket_count(max_samples), light, begins, ends);
     for s in stretches {
-        let len = s.z1 - s.z0;
+        buckets.add(s);
+    }
+    buckets.samples(max_samples, intervals, out);
+}
+
+/// Where the buckets of one pixel lie: `n` equal ones from `lo`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Grid {
+    lo: f64,
+    width: f64,
+    per_depth: f64,
+}
+
+impl Grid {
+    /// `n` equal buckets over [lo, hi] (one, of no width, if hi ≤ lo).
+    pub fn new(lo: f64, hi: f64, n: usize) -> Grid {
+        let width = if hi > lo { (hi - lo) / n.max(1) as f64 } else { 0.0 };
+        Grid { lo, width, per_depth: if width > 0.0 { 1.0 / width } else { 0.0 } }
+    }
+}
+
+/// How many depth buckets [`Buckets`] uses for `max_samples` bins.
+pub fn bucket_count(max_samples: usize) -> usize {
+    (8 * max_samples).clamp(16, 256)
+}
+
+/// Light binned by depth (step 2 above): `n` equal buckets over [lo, hi] in three slices
+/// of `n` entries (their light, and where light begins and ends in each), which the caller
+/// owns, so that many pixels' buckets can live in one buffer.
+pub struct Buckets<'a> {
+    grid: Grid,
+    light: &'a mut [[f64; 3]],
+    begins: &'a mut [f64],
+    ends: &'a mut [f64],
+}
+
+impl<'a> Buckets<'a> {
+    /// Empty buckets over [lo, hi] in the given vectors (resized to `n` and cleared).
+    pub fn new(
+        lo: f64,
+        hi: f64,
+        n: usize,
+        light: &'a mut Vec<[f64; 3]>,
+        begins: &'a mut Vec<f64>,
+        ends: &'a mut Vec<f64>,
+    ) -> Buckets<'a> {
+        light.clear();
+        light.resize(n, [0.0; 3]);
+        begins.clear();
+        begins.resize(n, f64::INFINITY);
+        ends.clear();
+        ends.resize(n, f64::NEG_INFINITY);
+        Buckets::over(lo, hi, light, begins, ends)
+    }
+
+    /// Buckets over [lo, hi] in slices that are already cleared (light 0, begins +∞, ends
+    /// −∞), one bucket an entry.
+    pub fn over(lo: f64, hi: f64, light: &'a mut [[f64; 3]], begins: &'a mut [f64], ends: &'a mut [f64]) -> Buckets<'a> {
+        Buckets::on(Grid::new(lo, hi, light.len()), light, begins, ends)
+    }
+
+    /// Buckets of `grid` in slices that are already cleared.
+    #[inline(always)]
+    pub fn on(grid: Grid, light: &'a mut [[f64; 3]], begins: &'a mut [f64], ends: &'a mut [f64]) -> Buckets<'a> {
+        Buckets { grid, light, begins, ends }
+    }
+
+    /// Adds a stretch's light, spread evenly over its depth into the buckets it overlaps
+    /// (a depth outside [lo, hi] counts in the first or last bucket).
+    #[inline(always)]
+    pub fn add(&mut self, s: &Stretch) {
+        let n = self.light.len();
+        let Grid { lo, width, per_depth } = self.grid;
+        // `as usize` saturates: a depth a rounding below `lo` is bucket 0.
+        let bucket = |z: f64| (((z - lo) * per_depth) as usize).min(n - 1);
         let (b0, b1) = (bucket(s.z0), bucket(s.z1));
         if b0 == b1 {
             // Most stretches: within one bucket.
-            light[b0] = std::array::from_fn(|c| light[b0][c] + s.rgb[c]);
-            begins[b0] = begins[b0].min(s.z0);
-            ends[b0] = ends[b0].max(s.z1);
-            continue;
+            self.light[b0] = std::array::from_fn(|c| self.light[b0][c] + s.rgb[c]);
+            self.begins[b0] = self.begins[b0].min(s.z0);
+            self.ends[b0] = self.ends[b0].max(s.z1);
+            return;
         }
+        // Across buckets: the first takes from z0 and the last to z1 (even past [lo, hi], so
+        // that no light is lost to rounding), the ones between their width.
+        let len = s.z1 - s.z0;
         for b in b0..=b1 {
-            let (from, to) = if b0 == b1 { (s.z0, s.z1) } else { (s.z0.max(edge(b)), s.z1.min(edge(b + 1))) };
-            let fraction = if b0 == b1 || len <= 0.0 { 1.0 } else { (to - from).max(0.0) / len };
-            light[b] = std::array::from_fn(|c| light[b][c] + fraction * s.rgb[c]);
-            begins[b] = begins[b].min(from);
-            ends[b] = ends[b].max(to);
+            let from = if b == b0 { s.z0 } else { lo + b as f64 * width };
+            let to = if b == b1 { s.z1 } else { lo + (b + 1) as f64 * width };
+            let fraction = (to - from).max(0.0) / len;
+            self.light[b] = std::array::from_fn(|c| self.light[b][c] + fraction * s.rgb[c]);
+            self.begins[b] = self.begins[b].min(from);
+            self.ends[b] = self.ends[b].max(to);
         }
     }
-    for b in 0..n {
-        push(intervals, Interval { z0: begins[b], z1: ends[b], rgb: light[b] });
+
+    /// The light of all buckets (the flat pixel).
+    pub fn total(&self) -> [f64; 3] {
+        self.light.iter().fold([0.0; 3], |a, l| std::array::from_fn(|c| a[c] + l[c]))
+    }
+
+    /// At most `max_samples` (≥ 1) samples: the buckets with light merged at the light's
+    /// quantiles, into `out` (cleared first); `intervals` is scratch.
+    pub fn samples(&self, max_samples: usize, intervals: &mut Vec<Interval>, out: &mut Vec<Sample>) {
+        out.clear();
+        intervals.clear();
+        for b in 0..self.light.len() {
+            push(intervals, Interval { z0: self.begins[b], z1: self.ends[b], rgb: self.light[b] });
+        }
+        let total: f64 = intervals.iter().map(Interval::weight).sum();
+        let mut bin: Option<Interval> = None;
+        let mut before = 0.0;
+        let mut quantile = 1;
+        for &interval in intervals.iter() {
+            before += interval.weight();
+            let merged = match bin {
+                Some(b) => Interval { z0: b.z0, z1: interval.z1, rgb: std::array::from_fn(|c| b.rgb[c] + interval.rgb[c]) },
+                None => interval,
+            };
+            // Close the bin once the light up to its back reaches the next quantile (the last
+            // bin takes whatever remains).
+            if quantile < max_samples && before >= total * quantile as f64 / max_samples as f64 {
+                out.push(merged.sample());
+                bin = None;
+                while quantile < max_samples && before >= total * quantile as f64 / max_samples as f64 {
+                    quantile += 1;
+                }
+            } else {
+                bin = Some(merged);
+            }
+        }
+        out.extend(bin.map(|b| b.sample()));
     }
 }
 
 /// A depth interval and its light, in f64 until it becomes a sample.
 #[derive(Debug, Clone, Copy)]
-struct Interval {
+pub struct Interval {
     z0: f64,
     z1: f64,
     rgb: [f64; 3],
