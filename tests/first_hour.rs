@@ -245,3 +245,26 @@ fn ctrl_c_says_nothing_was_written() {
 fn a_farms_sigterm_says_nothing_was_written() {
     interrupt_render("-TERM");
 }
+
+/// A scene that asks for more memory than the machine has is refused at validation, naming
+/// the key and the estimate, before anything big is allocated (within seconds).
+#[test]
+fn huge_scenes_are_refused_before_allocation() {
+    let dir = tempdir();
+    let cases: &[(&[&str], &[&str])] = &[
+        (
+            &["--set", "camera.width=65536", "--set", "camera.height=65536"],
+            &["camera.width and camera.height", "65536×65536", "GB", "render.max_memory"],
+        ),
+        (&["--set", "surface.ocean.tiles=[200, 200]"], &["surface.ocean.resolution and surface.ocean.tiles", "TB"]),
+        (&["--set", "render.max_memory=1M"], &["render.max_memory (1 MB"]),
+        (&["--set", "surface.ocean.resolution=65536"], &["surface.ocean.resolution", "4096"]),
+        (&["--set", "render.max_memory=lots"], &["render.max_memory", "8G"]),
+    ];
+    for (extra, parts) in cases {
+        let run =
+            run_with_deadline(sunshaft(dir.path()), &args(&[&["render", "-o", "x.exr"], extra]), BEFORE_RENDERING);
+        run.failure(parts);
+        assert_files(dir.path(), &[]);
+    }
+}

@@ -155,7 +155,13 @@ impl<'a> Buckets<'a> {
 
     /// Buckets over [lo, hi] in slices that are already cleared (light 0, begins +∞, ends
     /// −∞), one bucket an entry.
-    pub fn over(lo: f64, hi: f64, light: &'a mut [[f64; 3]], begins: &'a mut [f64], ends: &'a mut [f64]) -> Buckets<'a> {
+    pub fn over(
+        lo: f64,
+        hi: f64,
+        light: &'a mut [[f64; 3]],
+        begins: &'a mut [f64],
+        ends: &'a mut [f64],
+    ) -> Buckets<'a> {
         Buckets::on(Grid::new(lo, hi, light.len()), light, begins, ends)
     }
 
@@ -214,7 +220,9 @@ impl<'a> Buckets<'a> {
         for &interval in intervals.iter() {
             before += interval.weight();
             let merged = match bin {
-                Some(b) => Interval { z0: b.z0, z1: interval.z1, rgb: std::array::from_fn(|c| b.rgb[c] + interval.rgb[c]) },
+                Some(b) => {
+                    Interval { z0: b.z0, z1: interval.z1, rgb: std::array::from_fn(|c| b.rgb[c] + interval.rgb[c]) }
+                }
                 None => interval,
             };
             // Close the bin once the light up to its back reaches the next quantile (the last

@@ -133,6 +133,8 @@ pub struct RenderDesc {
     pub accel: Accel,
     /// Worker threads; 0 = one per core.
     pub threads: usize,
+    /// The most memory a render may need (bytes); `None`: half the machine's.
+    pub max_memory: Option<u64>,
 }
 
 impl SceneDesc {

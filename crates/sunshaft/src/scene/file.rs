@@ -184,7 +184,7 @@ const OCEAN_KEYS: &[&str] = &[
     "tiles",
     "amplitude_scale",
 ];
-const RENDER_KEYS: &[&str] = &["intersection", "max_iterations", "accel", "threads"];
+const RENDER_KEYS: &[&str] = &["intersection", "max_iterations", "accel", "threads", "max_memory"];
 
 /// Every table and its keys (for the hint that a key belongs in another table).
 const ALL_KEYS: &[(&str, &[&str])] = &[
@@ -543,5 +543,16 @@ fn render(s: &Section) -> Result<RenderDesc> {
     let accel = s.choice("accel", &[("bvh", Accel::Bvh), ("none", Accel::None)], Accel::Bvh)?;
     // `threads`: worker threads, integer in [0, 4096]; 0 = one per core. Default 0.
     let threads = s.int("threads", 0, 0, 4096)? as usize;
-    Ok(RenderDesc { intersection, max_iterations, accel, threads })
+    // `max_memory`: a scene whose image or surface would need more memory than this is
+    // refused before anything big is allocated: a size like "8G" or "512M", or bytes.
+    // Default: half the machine's memory.
+    let max_memory = match s.get("max_memory") {
+        None => None,
+        Some(Value::String(t)) => Some(
+            crate::scene::limits::parse_size(t)
+                .ok_or_else(|| s.err("max_memory", format!("expected a size like \"8G\" or \"512M\", found {t:?}")))?,
+        ),
+        Some(_) => Some(s.int("max_memory", 0, 1, u64::MAX)?),
+    };
+    Ok(RenderDesc { intersection, max_iterations, accel, threads, max_memory })
 }

@@ -5,6 +5,7 @@
 pub mod camera;
 pub mod desc;
 pub mod file;
+pub mod limits;
 pub mod prepare;
 pub mod reach;
 

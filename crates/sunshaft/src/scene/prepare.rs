@@ -80,6 +80,7 @@ pub fn load_mesh(surface: &SurfaceDesc, metres_per_unit: f64, warnings: &mut Vec
 impl Scene {
     /// Loads the surface and prepares `desc`.
     pub fn load(desc: SceneDesc) -> Result<Scene> {
+        super::limits::check(&desc)?;
         let mut warnings = Vec::new();
         let mesh = load_mesh(&desc.surface, desc.units, &mut warnings)?;
         let mut scene = Scene::prepare(desc, &mesh)?;

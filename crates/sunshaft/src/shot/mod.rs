@@ -108,6 +108,7 @@ impl Shot {
     /// that a range of frames has `{frame}` in its output names and that every file of an
     /// OBJ sequence exists (each error names the frame).
     pub fn new(desc: SceneDesc, options: ShotOptions) -> Result<Shot> {
+        crate::scene::limits::check(&desc)?;
         let still = desc.shot.is_none() && options.frames.is_none();
         let shot = desc.shot.clone();
         let frames = options.frames.or_else(|| shot.as_ref().map(|s| s.frames.clone())).unwrap_or(Frames::single(1));
