@@ -157,6 +157,19 @@ fn rendering_is_deterministic() {
     assert!(a == read("b.exr"), "two identical runs gave different EXR files");
     assert!(a == read("c.exr") && a == read("d.exr"), "the thread count changed the EXR");
     assert!(read("a.png") == read("b.png"), "two identical runs gave different PNG files");
+    // The same bytes for 1, 2 and 7 threads on each ray path: the packets as the CPU allows,
+    // four lanes at most, and ray by ray (the paths differ from each other by rounding).
+    for simd in ["", "avx2", "none"] {
+        let mut files = Vec::new();
+        for threads in ["1", "2", "7"] {
+            let out = format!("t{threads}{simd}.exr");
+            let mut cmd = sunshaft(dir.path());
+            cmd.env("SUNSHAFT_SIMD", simd);
+            run(cmd, &["render", scene, "-q", "--no-png", "-o", &out, "--threads", threads]).success();
+            files.push(read(&out));
+        }
+        assert!(files.iter().all(|f| *f == files[0]), "SUNSHAFT_SIMD={simd:?}: the thread count changed the EXR");
+    }
 }
 
 /// A zero-area triangle among good ones is skipped with exactly one warning counting it.
