@@ -40,6 +40,13 @@ pub fn run(args: &RenderArgs, shot: &Shot, tile: Option<(usize, usize)>, start: 
         }
     }
     let rows = tile.map_or(0..height, |(i, n)| band_rows(height, i - 1, n));
+    if tile.is_some() && shot.next_version {
+        anyhow::bail!(
+            "--tile: shot.version = \"next\" picks a new version each run, so the bands of one frame would land \
+             in different versions: give the version's number (this run would be version {})",
+            shot.version
+        );
+    }
     if tile.is_some() && shot.deep_output(shot.frames.as_slice()[0]).is_some() {
         anyhow::bail!("--tile: deep images are not rendered in bands yet; render the deep output without --tile");
     }
@@ -123,7 +130,7 @@ pub fn run(args: &RenderArgs, shot: &Shot, tile: Option<(usize, usize)>, start: 
             }
         };
         let rendered_at = clock.elapsed().as_secs_f64();
-        if let Some(w) = reach::dark_image(&scene, &image) {
+        if let Some(w) = reach::dark_image(&scene, &image).filter(|_| tile.is_none()) {
             log(format!("sunshaft: warning: frame {frame}: {w}"));
         }
         if rendered.is_empty() {
@@ -132,7 +139,12 @@ pub fn run(args: &RenderArgs, shot: &Shot, tile: Option<(usize, usize)>, start: 
         write(&outputs, &image, band.as_ref(), args.exposure)?;
         rendered.push(frame);
         let done = Frames::from_list(rendered.clone()).map(|f| f.to_string()).unwrap_or_default();
-        let kept = format!("wrote frame(s) {done}, each complete; run the same command again to resume");
+        let again = if shot.next_version {
+            format!("run it again with --set shot.version={} to resume", shot.version)
+        } else {
+            "run the same command again to resume".to_string()
+        };
+        let kept = format!("wrote frame(s) {done}, each complete; {again}");
         crate::interrupt::working(vec![frame_bar.clone(), range_bar.clone()], kept);
         let total = clock.elapsed().as_secs_f64();
         let (render, writing) = (rendered_at - prepared, total - rendered_at);

@@ -69,6 +69,16 @@ fn version_next_takes_a_new_folder() {
     let run = sunshaft_in(dir.path(), &["render", "scene.toml", "--frames", "2"]).success();
     assert!(run.stdout.contains("shot shafts v004"), "{}", run.describe());
     check_exr(&frame_path(dir.path(), 4, 2), WIDTH, HEIGHT);
+    // The version folder first in the name, the scene run from its own folder.
+    let first = SHOT.replace("version = 1", "version = \"next\"\noutput = \"v{version:03}/f.{frame:04}.exr\"");
+    write_scene(dir.path(), &first, None);
+    std::fs::create_dir_all(dir.path().join("v007")).unwrap();
+    let run = sunshaft_in(dir.path(), &["render", "scene.toml", "--frames", "2"]).success();
+    assert!(run.stdout.contains("shot shafts v008"), "{}", run.describe());
+    check_exr(&dir.path().join("v008/f.0002.exr"), WIDTH, HEIGHT);
+    // Bands of one frame must land in one version.
+    sunshaft_in(dir.path(), &["render", "scene.toml", "--frames", "2", "--tile", "1/2"])
+        .failure(&["--tile", "version"]);
 }
 
 /// SIGKILL in the middle of a shot, then the same command again: only the missing frames

@@ -37,8 +37,8 @@ impl Frames {
             if last < first {
                 return Err(format!("`{item}`: the last frame comes before the first"));
             }
-            let count = ((last - first) / step + 1) as u128;
-            if frames.len() as u128 + count > MAX_FRAMES as u128 {
+            let count = (i128::from(last) - i128::from(first)) / i128::from(step) + 1;
+            if frames.len() as i128 + count > MAX_FRAMES as i128 {
                 return Err(format!("`{item}`: more than {MAX_FRAMES} frames"));
             }
             frames.extend((first..=last).step_by(step as usize));
@@ -144,6 +144,8 @@ mod tests {
         assert!(err("1-5x").contains("`1-5x` is not a frame"));
         assert!(err("1,,2").contains("`` is not a frame"));
         assert!(err("1-99999999").contains("more than"));
+        assert!(err("0-9223372036854775807").contains("more than"));
+        assert!(err("-9223372036854775808-9223372036854775807").contains("more than"));
     }
 
     #[test]

@@ -78,6 +78,8 @@ pub struct Shot {
     pub asset: String,
     /// The version (resolved if it was "next").
     pub version: u32,
+    /// Whether the version was "next" (a new one each run).
+    pub next_version: bool,
     /// A still: no `[shot]` table and no `--frames`. Its one output is named as given, and
     /// its ocean is at `time` exactly.
     pub still: bool,
@@ -87,8 +89,8 @@ pub struct Shot {
     deep: Option<Output>,
     camera: Option<CameraTrack>,
     sun: Option<SunTrack>,
-    /// The OBJ file name pattern, when `surface.obj` names a sequence.
-    sequence: Option<Pattern>,
+    /// The OBJ file name pattern and its folder, when `surface.obj` names a sequence.
+    sequence: Option<(PathBuf, Pattern)>,
 }
 
 /// Where a shot's EXRs go.
@@ -151,10 +153,13 @@ impl Shot {
             }
         };
         let sun = (!desc.sun.keys.is_empty()).then(|| SunTrack::new(&desc.sun.keys));
+        // A sequence's frame number is in the file's name (the folders are taken as they
+        // are: a `#` or `{` in a folder's name is no field).
         let sequence = match &desc.surface {
             SurfaceDesc::Obj(path) => {
-                let p = Pattern::parse(&path.to_string_lossy()).map_err(|e| Error::scene("scene", "surface.obj", e))?;
-                p.has_frame().then_some(p)
+                let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+                let p = Pattern::parse(&name).map_err(|e| Error::scene("scene", "surface.obj", e))?;
+                p.has_frame().then(|| (path.parent().map(Path::to_path_buf).unwrap_or_default(), p))
             }
             _ => None,
         };
@@ -177,19 +182,42 @@ impl Shot {
                 frames.len()
             )));
         }
-        let shot = Shot { desc, frames, fps, asset, version, still, preview, output, deep, camera, sun, sequence };
+        let next_version = shot.as_ref().is_some_and(|s| s.version == Version::Next);
+        let shot = Shot {
+            desc,
+            frames,
+            fps,
+            asset,
+            version,
+            next_version,
+            still,
+            preview,
+            output,
+            deep,
+            camera,
+            sun,
+            sequence,
+        };
         shot.check_inputs()?;
+        if let Some(deep) = shot.deep_output(first)
+            && deep == shot.output(first)
+        {
+            return Err(Error::Invalid(format!(
+                "the deep output {} is the EXR output too: name it apart (shot.deep_output or --deep)",
+                deep.display()
+            )));
+        }
         Ok(shot)
     }
 
     /// Every input file of every frame exists (the OBJ sequence's), checked before any frame
     /// is rendered; the error names the first missing file and its frame.
     fn check_inputs(&self) -> Result<()> {
-        let Some(pattern) = &self.sequence else {
+        let Some((folder, pattern)) = &self.sequence else {
             return Ok(());
         };
         for &frame in self.frames.as_slice() {
-            let path = pattern.expand(&self.fields(frame));
+            let path = folder.join(pattern.expand(&self.fields(frame)));
             if !path.is_file() {
                 let err = std::io::Error::new(std::io::ErrorKind::NotFound, "no such file (an OBJ of the sequence)");
                 return Err(Error::Frame { frame, source: Box::new(Error::io(path, err)) });
@@ -232,8 +260,8 @@ impl Shot {
             }
             (d.sun.direction, d.sun.irradiance) = (direction, irradiance);
         }
-        if let Some(pattern) = &self.sequence {
-            d.surface = SurfaceDesc::Obj(pattern.expand(&self.fields(frame)));
+        if let Some((folder, pattern)) = &self.sequence {
+            d.surface = SurfaceDesc::Obj(folder.join(pattern.expand(&self.fields(frame))));
         }
         if let SurfaceDesc::Ocean(o) = &mut d.surface
             && !self.still

@@ -110,7 +110,8 @@ impl Pattern {
                 folder.push(text);
                 continue;
             };
-            let Ok(entries) = std::fs::read_dir(&folder) else {
+            let here = if folder.as_os_str().is_empty() { Path::new(".") } else { folder.as_path() };
+            let Ok(entries) = std::fs::read_dir(here) else {
                 return 1;
             };
             let highest = entries

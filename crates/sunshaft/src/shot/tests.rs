@@ -69,6 +69,12 @@ fn an_obj_sequence_is_checked_for_every_frame_first() {
         let shot = shot_in(dir.path(), &text, Some("1-2,4")).unwrap();
         assert_eq!(shot.frame(4).unwrap().surface, SurfaceDesc::Obj(dir.path().join("sea.0004.obj")));
     }
+    // A `#` or braces in a folder's name are no field.
+    let odd = dir.path().join("shot#3 {a}");
+    std::fs::create_dir_all(&odd).unwrap();
+    std::fs::write(odd.join("sea.obj"), grid).unwrap();
+    let still = shot_in(&odd, "[surface]\nobj = \"sea.obj\"\n", None).unwrap();
+    assert_eq!(still.frame(1).unwrap().surface, SurfaceDesc::Obj(odd.join("sea.obj")));
 }
 
 #[test]
@@ -103,6 +109,9 @@ fn outputs_follow_the_pattern_and_the_version() {
     assert!(e.contains("shot.output `all.exr` names one file") && e.contains("3 frames"), "{e}");
     assert!(shot_in(dir.path(), &one, Some("2")).is_ok(), "one frame may have one name");
     assert_eq!(tile_path(Path::new("a/x.0042.exr"), 3, 8), PathBuf::from("a/x.0042.tile3of8.exr"));
+    // The deep image may not be the EXR.
+    let same = text.replace("version = 2", "output = \"f.{frame}.exr\"\ndeep_output = \"f.{frame}.exr\"");
+    assert!(shot_in(dir.path(), &same, None).unwrap_err().to_string().contains("is the EXR output too"));
 }
 
 #[test]

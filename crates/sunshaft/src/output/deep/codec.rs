@@ -68,7 +68,8 @@ pub fn rle(data: &[u8]) -> Vec<u8> {
 
 /// Undoes [`rle`]; `None` if the coding is malformed or does not give `expected` bytes.
 pub fn unrle(coded: &[u8], expected: usize) -> Option<Vec<u8>> {
-    let mut out = Vec::with_capacity(expected);
+    // A run is 2 bytes for at most 128: a corrupt size cannot make a small block allocate more.
+    let mut out = Vec::with_capacity(expected.min(coded.len().saturating_mul(64)));
     let mut i = 0;
     while i < coded.len() {
         let count = coded[i] as i8;
@@ -99,7 +100,9 @@ pub fn deflate(data: &[u8]) -> Vec<u8> {
 
 /// Inflates a zlib stream that must give exactly `expected` bytes.
 pub fn inflate(coded: &[u8], expected: usize) -> Option<Vec<u8>> {
-    let mut out = Vec::with_capacity(expected);
+    // deflate expands at most about 1032:1: a corrupt size cannot make a small block
+    // allocate more than that (the vector grows as the data comes).
+    let mut out = Vec::with_capacity(expected.min(coded.len().saturating_mul(1032)));
     let mut d = flate2::read::ZlibDecoder::new(coded).take(expected as u64 + 1);
     d.read_to_end(&mut out).ok()?;
     (out.len() == expected).then_some(out)

@@ -115,7 +115,8 @@ fn parse(data: &[u8]) -> std::result::Result<DeepImage, String> {
         return Err("a malformed dataWindow".into());
     };
     let (width, height) = (i64::from(x1) - i64::from(x0) + 1, i64::from(y1) - i64::from(y0) + 1);
-    if width < 1 || height < 1 || width * height > (data.len() as i64) * 8 + 1 {
+    // Every scanline takes at least its offset (8 bytes) and its chunk's header (28).
+    if width < 1 || height < 1 || width > i64::from(i32::MAX) || height.saturating_mul(36) > data.len() as i64 {
         return Err(format!("a dataWindow of {width}×{height} pixels that this file cannot hold"));
     }
     let (width, height) = (width as usize, height as usize);

@@ -108,3 +108,19 @@ fn truncated_and_corrupt_files_are_rejected() {
     crate::output::exr::write_exr(&flat, &crate::output::Image::new(2, 2)).unwrap();
     assert!(read_deep(&flat).unwrap_err().to_string().contains("not a single-part deep file"));
 }
+
+#[test]
+fn a_black_image_reads_back() {
+    // No sample anywhere: each line's table compresses to a few bytes, far fewer than one
+    // byte for eight pixels.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("black.exr");
+    let mut w = DeepWriter::create(&path, 2000, 50, true, Compression::Zips).unwrap();
+    for _ in 0..50 {
+        w.write_line(&[0; 2000], &[]).unwrap();
+    }
+    let stats = w.finish().unwrap();
+    assert!(stats.bytes < 2000 * 50 / 8, "{} bytes", stats.bytes);
+    let image = read_deep(&path).unwrap();
+    assert_eq!((image.width, image.height, image.samples.len()), (2000, 50, 0));
+}
