@@ -23,7 +23,7 @@
 pub mod codec;
 mod read;
 
-pub use read::{DeepImage, read_deep};
+pub use read::{DeepImage, parse_deep, read_deep};
 
 use super::atomic::AtomicFile;
 use crate::deep::Sample;

@@ -59,10 +59,11 @@ impl<'a> Bytes<'a> {
 /// Reads a deep scanline file.
 pub fn read_deep(path: &Path) -> Result<DeepImage> {
     let data = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-    parse(&data).map_err(|msg| Error::Output { path: path.to_path_buf(), msg: format!("deep OpenEXR: {msg}") })
+    parse_deep(&data).map_err(|msg| Error::Output { path: path.to_path_buf(), msg: format!("deep OpenEXR: {msg}") })
 }
 
-fn parse(data: &[u8]) -> std::result::Result<DeepImage, String> {
+/// [`read_deep`] on the file's bytes; the error says what is wrong (without the path).
+pub fn parse_deep(data: &[u8]) -> std::result::Result<DeepImage, String> {
     let truncated = |what: &str| format!("truncated in {what}");
     let mut b = Bytes { data, at: 0 };
     if b.take(4) != Some(&[0x76, 0x2f, 0x31, 0x01][..]) {
@@ -124,7 +125,8 @@ fn parse(data: &[u8]) -> std::result::Result<DeepImage, String> {
         (0..height).map(|_| b.u64()).collect::<Option<_>>().ok_or_else(|| truncated("the offset table"))?;
     let colour_bytes = if half { 2 } else { 4 };
     let per_sample = 4 * colour_bytes + 8;
-    let mut starts = Vec::with_capacity(width * height + 1);
+    // Nothing is allocated by what the header claims, only by what the file holds.
+    let mut starts = Vec::new();
     starts.push(0);
     let mut samples = Vec::new();
     for (line, &offset) in offsets.iter().enumerate() {
@@ -145,7 +147,7 @@ fn parse(data: &[u8]) -> std::result::Result<DeepImage, String> {
         let table = c.take(table_size as usize).ok_or_else(|| bad("truncated sample count table"))?;
         let table = compression.unpack(table, 4 * width).ok_or_else(|| bad("a corrupt sample count table"))?;
         let packed = c.take(packed_size as usize).ok_or_else(|| bad("truncated sample data"))?;
-        let mut cumulative = Vec::with_capacity(width);
+        let mut cumulative = Vec::with_capacity(table.len() / 4);
         let mut last = 0;
         for v in table.chunks_exact(4) {
             let n = i32::from_le_bytes(v.try_into().expect("4 bytes"));
