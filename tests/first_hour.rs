@@ -268,3 +268,32 @@ fn huge_scenes_are_refused_before_allocation() {
         assert_files(dir.path(), &[]);
     }
 }
+
+/// SIGKILL at many moments of a render (preparing, rendering, writing the EXR and the PNG):
+/// each output path holds nothing, the previous complete file, or a complete new one; the
+/// next run of the same command leaves no temporary behind.
+#[test]
+fn a_kill_at_any_moment_leaves_no_corrupt_file() {
+    let dir = tempdir();
+    let size = ["--set", "camera.width=480", "--set", "camera.height=270"];
+    let render = args(&[&["render", "-o", "k.exr", "--png", "k.png", "-q"], SMALL_OCEAN, &size]);
+    // How long a whole run takes here, to spread the kills over it.
+    let start = std::time::Instant::now();
+    sunshaft_in(dir.path(), &render).success();
+    let whole = start.elapsed();
+    let first = read_exr(&dir.path().join("k.exr"));
+    for k in 0..16 {
+        let mut child = sunshaft(dir.path()).args(&render).stdin(std::process::Stdio::null()).spawn().unwrap();
+        std::thread::sleep(whole.mul_f64(k as f64 / 14.0));
+        let _ = child.kill(); // SIGKILL
+        child.wait().unwrap();
+        // The EXR is the same scene's: complete, and equal to the first run's.
+        let exr = read_exr(&dir.path().join("k.exr"));
+        assert!(exr.pixels == first.pixels, "kill {k}: the EXR changed");
+        check_png(&dir.path().join("k.png"), 480, 270);
+    }
+    sunshaft_in(dir.path(), &render).success();
+    let left: Vec<String> = names_in(dir.path()).into_iter().filter(|n| n.starts_with('.')).collect();
+    assert!(left.is_empty(), "temporaries left after the next run: {left:?}");
+    assert_files(dir.path(), &["k.exr", "k.png"]);
+}
