@@ -2,6 +2,7 @@
 //! here; the library (crates/sunshaft) does the work and returns typed errors.
 
 mod bench_cmd;
+mod farm_cmd;
 mod interrupt;
 mod merge_cmd;
 mod ocean_cmd;
@@ -25,6 +26,9 @@ enum Command {
     Render(render_cmd::RenderArgs),
     /// Join the bands of frames rendered with `render --tile I/N`.
     Merge(merge_cmd::MergeArgs),
+    /// Hand a shot to a render farm (Slurm, PBS, Open Job Description), or see what of it
+    /// is done.
+    Farm(farm_cmd::FarmArgs),
     /// Write the FFT ocean surface of each frame as an OBJ sequence.
     Ocean(ocean_cmd::OceanArgs),
     /// Scene-file helpers.
@@ -49,6 +53,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Render(args) => render_cmd::run(args),
         Command::Merge(args) => merge_cmd::run(args),
+        Command::Farm(args) => farm_cmd::run(args),
         Command::Ocean(args) => ocean_cmd::run(args),
         Command::Scene(args) => scene(args),
         Command::Bench(args) => bench_cmd::run_bench(args),

@@ -2,29 +2,70 @@
 
 use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
-use sunshaft::output::{band, exr};
+use sunshaft::output::{band, exr, png};
+use sunshaft::shot::frames::Frames;
+use sunshaft::shot::{Shot, ShotOptions};
 
 /// Join the bands of frames rendered with `--tile I/N` into whole frames.
 ///
-/// Each FRAME is a frame's EXR name (as `shot.output` or -o names it); its bands are the
-/// files `NAME.tileIofN.exr` beside it. Every band 1..N must be there, of that frame and of
-/// one frame size; otherwise nothing is written. The bands are kept.
+/// Each FRAME is a frame's EXR name (as `shot.output` or -o names it), or with --shot the
+/// frames of a shot are named by its output pattern; a frame's bands are the files
+/// `NAME.tileIofN.exr` beside it. Every band 1..N must be there, of that frame and of one
+/// frame size; otherwise nothing is written. The bands are kept. With --shot, a shot that
+/// writes previews gets the PNG of each merged frame too.
 #[derive(clap::Args, Debug)]
 pub struct MergeArgs {
     /// The frames' EXR files to assemble (e.g. `renders/shafts/v001/shafts_v001.0042.exr`).
-    #[arg(required = true, value_name = "FRAME")]
-    pub frames: Vec<PathBuf>,
+    #[arg(required_unless_present = "shot", conflicts_with = "shot", value_name = "FRAME")]
+    pub files: Vec<PathBuf>,
+    /// Merge the frames of this shot (its scene file), named by its output pattern.
+    #[arg(long, value_name = "SCENE")]
+    pub shot: Option<PathBuf>,
+    /// With --shot: the frames to merge (replaces shot.frames).
+    #[arg(long, value_name = "RANGE", requires = "shot")]
+    pub frames: Option<String>,
+    /// With --shot: override a scene key, as the render did (e.g. `--set shot.version=2`).
+    #[arg(long = "set", value_name = "KEY=VALUE", requires = "shot")]
+    pub set: Vec<String>,
     /// No summary.
     #[arg(short, long)]
     pub quiet: bool,
 }
 
 pub fn run(args: MergeArgs) -> Result<()> {
-    for frame in &args.frames {
+    // Each frame's EXR, and its preview if the shot writes one.
+    let frames: Vec<(PathBuf, Option<PathBuf>)> = match &args.shot {
+        None => args.files.iter().map(|f| (f.clone(), None)).collect(),
+        Some(scene) => {
+            let frames = match &args.frames {
+                Some(t) => Some(Frames::parse(t).map_err(|e| anyhow::anyhow!("--frames {t}: {e}"))?),
+                None => None,
+            };
+            let desc = sunshaft::scene::file::load_scene(scene, &args.set)?;
+            if desc.shot.is_none() {
+                anyhow::bail!("{}: no [shot] table: name the frames' EXR files instead of --shot", scene.display());
+            }
+            let shot = Shot::new(desc, ShotOptions { frames, ..Default::default() })?;
+            if shot.next_version {
+                anyhow::bail!(
+                    "{}: shot.version = \"next\" would be a new version: give the version the bands were rendered \
+                     in, e.g. --set shot.version={}",
+                    scene.display(),
+                    shot.version.saturating_sub(1).max(1)
+                );
+            }
+            shot.frames.as_slice().iter().map(|&f| (shot.output(f), shot.preview(f))).collect()
+        }
+    };
+    for (frame, preview) in &frames {
         crate::render_cmd::check_extension(frame, "exr", "merge")?;
         let bands = bands_of(frame)?;
         let (image, info) = band::merge(&bands)?;
         exr::write_exr(frame, &image).with_context(|| format!("writing {}", frame.display()))?;
+        if let Some(p) = preview {
+            png::write_png(p, &image, &png::Preview { exposure: 1.0 })
+                .with_context(|| format!("writing {}", p.display()))?;
+        }
         if !args.quiet {
             eprintln!(
                 "sunshaft: merged {} bands of frame {} ({}×{}) → {}",

@@ -10,22 +10,16 @@ use crate::render_cmd::{RenderArgs, describe_scene};
 use anyhow::{Context, Result};
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Instant;
-use sunshaft::output::band::{self, Band};
+use sunshaft::output::band;
 use sunshaft::output::{Image, exr, png};
 use sunshaft::render::deep::render_deep_file;
 use sunshaft::render::{band_rows, render_rows_in, thread_pool};
 use sunshaft::scene::{Scene, reach};
+use sunshaft::shot::Shot;
 use sunshaft::shot::frames::Frames;
-use sunshaft::shot::{Shot, tile_path};
-
-/// One frame's outputs.
-struct Outputs {
-    exr: PathBuf,
-    png: Option<PathBuf>,
-    deep: Option<PathBuf>,
-}
+use sunshaft::shot::state::{FrameFiles, State};
 
 /// Renders `shot` (or band `tile` = (I, N) of each of its frames).
 pub fn run(args: &RenderArgs, shot: &Shot, tile: Option<(usize, usize)>, start: Instant) -> Result<()> {
@@ -88,19 +82,9 @@ pub fn run(args: &RenderArgs, shot: &Shot, tile: Option<(usize, usize)>, start: 
     // Seconds over the rendered frames: in all, preparing, writing.
     let mut frame_seconds = (0.0, 0.0, 0.0);
     for &frame in frames {
-        let outputs = outputs(shot, frame, tile, args.no_png);
-        let band = tile.map(|(index, count)| Band {
-            frame,
-            index,
-            count,
-            top: rows.start,
-            frame_width: width,
-            frame_height: height,
-        });
-        if !args.force
-            && let Some(why) = complete(&outputs, width, rows.len(), band.as_ref())
-        {
-            log(format!("sunshaft: frame {frame}: skipped ({why})"));
+        let outputs = shot.files(frame, tile, args.no_png);
+        if !args.force && shot.state(&outputs) == State::Complete {
+            log(format!("sunshaft: frame {frame}: skipped ({} is complete)", outputs.exr.display()));
             skipped += 1;
             range_bar.inc(1);
             continue;
@@ -136,7 +120,7 @@ pub fn run(args: &RenderArgs, shot: &Shot, tile: Option<(usize, usize)>, start: 
         if rendered.is_empty() {
             describe_scene(&scene).into_iter().for_each(|l| log(format!("sunshaft: {l}")));
         }
-        write(&outputs, &image, band.as_ref(), args.exposure)?;
+        write(&outputs, &image, args.exposure)?;
         rendered.push(frame);
         let done = Frames::from_list(rendered.clone()).map(|f| f.to_string()).unwrap_or_default();
         let again = if shot.next_version {
@@ -192,33 +176,8 @@ fn frame_error(frame: i64, e: sunshaft::Error) -> anyhow::Error {
     }
 }
 
-/// The files `frame` writes: its EXR (or its band's) and, when the shot writes previews, the
-/// PNG beside it (a band has none).
-fn outputs(shot: &Shot, frame: i64, tile: Option<(usize, usize)>, no_png: bool) -> Outputs {
-    let exr = shot.output(frame);
-    match tile {
-        Some((i, n)) => Outputs { exr: tile_path(&exr, i, n), png: None, deep: None },
-        None => Outputs { png: shot.preview(frame).filter(|_| !no_png), deep: shot.deep_output(frame), exr },
-    }
-}
-
-/// Why the outputs of a frame are already complete (`None` if they are not): the EXR reads
-/// back whole at the frame's size (a band: as the same band), and the preview exists.
-fn complete(outputs: &Outputs, width: usize, height: usize, band: Option<&Band>) -> Option<String> {
-    let exr_ok = match band {
-        Some(b) => band::read_band(&outputs.exr).is_ok_and(|(image, got)| got == *b && image.height == height),
-        None => exr::read_exr(&outputs.exr).is_ok_and(|(image, _)| (image.width, image.height) == (width, height)),
-    };
-    let png_ok = outputs.png.as_deref().is_none_or(|p| std::fs::metadata(p).is_ok_and(|m| m.len() > 0));
-    let deep_ok = outputs
-        .deep
-        .as_deref()
-        .is_none_or(|p| sunshaft::output::deep::read_deep(p).is_ok_and(|d| (d.width, d.height) == (width, height)));
-    (exr_ok && png_ok && deep_ok).then(|| format!("{} is complete", outputs.exr.display()))
-}
-
 /// Writes a frame's outputs, each atomically, creating their folders.
-fn write(outputs: &Outputs, image: &Image, band: Option<&Band>, exposure: f64) -> Result<()> {
+fn write(outputs: &FrameFiles, image: &Image, exposure: f64) -> Result<()> {
     for path in std::iter::once(&outputs.exr).chain(outputs.png.as_ref()) {
         if let Some(folder) = path.parent().filter(|f| !f.as_os_str().is_empty()) {
             std::fs::create_dir_all(folder).with_context(|| format!("creating the folder of {}", path.display()))?;
@@ -226,7 +185,7 @@ fn write(outputs: &Outputs, image: &Image, band: Option<&Band>, exposure: f64) -
     }
     let exr_name = outputs.exr.display().to_string();
     crate::interrupt::begin_writing();
-    match band {
+    match &outputs.band {
         Some(b) => band::write_band(&outputs.exr, image, b),
         None => exr::write_exr(&outputs.exr, image),
     }

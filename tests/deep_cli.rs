@@ -13,16 +13,6 @@ use std::path::Path;
 use std::process::Command;
 use sunshaft::output::deep::read_deep;
 
-/// Whether `program args...` runs; if not, fails under CI and says SKIPPED otherwise.
-fn have(program: &str, args: &[&str], what: &str) -> bool {
-    let ok = Command::new(program).args(args).output().is_ok_and(|o| o.status.success());
-    if !ok {
-        assert!(std::env::var_os("CI").is_none(), "{what} is missing, and CI must have it (.ci/run installs it)");
-        eprintln!("SKIPPED: {what} is not installed here; this part of the test did not run");
-    }
-    ok
-}
-
 /// Reads `path` with the OpenEXR Python package: per pixel (row-major) a line
 /// `count r g b z zback r g b z zback ...`, values as Python's repr of the float.
 const READ_DEEP_PY: &str = r#"

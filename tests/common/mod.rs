@@ -273,3 +273,13 @@ pub fn write_scene(dir: &Path, scene: &str, obj: Option<&str>) -> PathBuf {
     }
     path
 }
+
+/// Whether `program args...` runs; if not, fails under CI and says SKIPPED otherwise.
+pub fn have(program: &str, args: &[&str], what: &str) -> bool {
+    let ok = std::process::Command::new(program).args(args).output().is_ok_and(|o| o.status.success());
+    if !ok {
+        assert!(std::env::var_os("CI").is_none(), "{what} is missing, and CI must have it (.ci/run installs it)");
+        eprintln!("SKIPPED: {what} is not installed here; this part of the test did not run");
+    }
+    ok
+}

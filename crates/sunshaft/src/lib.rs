@@ -4,12 +4,13 @@
 //! [`surface`] mesh refracts the sun into one [`beam`] per triangle; each view ray finds the
 //! beams it crosses through the [`accel`] structure, and [`integrate`] evaluates the
 //! single-scattering integral on each crossed interval; [`render`] runs tiles in parallel and
-//! [`output`] writes the images. A [`shot`] renders a scene over a range of frames.
+//! [`output`] writes the images. A [`shot`] renders a scene over a range of frames; [`farm`] hands one to a render farm.
 
 pub mod accel;
 pub mod beam;
 pub mod deep;
 pub mod error;
+pub mod farm;
 pub mod integrate;
 pub mod output;
 pub mod render;

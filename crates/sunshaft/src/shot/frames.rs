@@ -1,5 +1,6 @@
 //! Frame ranges as render managers write them: `1-240`, `1-240x2` (every second frame),
-//! `1,5,10-20`, `12` (a still), and negative frames (`-10--1`).
+//! `1,5,10-20`, `12` (a still), and negative frames (`-10--1`); `1-240:2` (Open Job
+//! Description's and Deadline's way of writing a step) reads as `1-240x2`.
 
 /// The frames of a shot: distinct, in increasing order, never empty.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -11,7 +12,7 @@ pub const MAX_FRAMES: usize = 1_000_000;
 
 impl Frames {
     /// Parses a frame list: comma-separated items, each `N`, `A-B` or `A-BxS` (from A to B
-    /// inclusive in steps of S ≥ 1, A ≤ B). Whitespace around items is ignored. The error says
+    /// inclusive in steps of S ≥ 1, A ≤ B; also `A-B:S`). Whitespace around items is ignored. The error says
     /// what is wrong with which item.
     pub fn parse(text: &str) -> Result<Frames, String> {
         let mut frames = Vec::new();
@@ -20,7 +21,7 @@ impl Frames {
         }
         for item in text.split(',') {
             let item = item.trim();
-            let (range, step) = match item.split_once(['x', 'X']) {
+            let (range, step) = match item.split_once(['x', 'X', ':']) {
                 Some((r, s)) if !r.trim().is_empty() && !s.trim().is_empty() => {
                     let step: i64 =
                         s.trim().parse().map_err(|_| format!("`{item}`: the step `{s}` is not an integer"))?;
@@ -122,6 +123,8 @@ mod tests {
         assert_eq!(frames("1-5"), [1, 2, 3, 4, 5]);
         assert_eq!(frames("1-9x2"), [1, 3, 5, 7, 9]);
         assert_eq!(frames("1-10x4"), [1, 5, 9]);
+        assert_eq!(frames("1-10:4"), [1, 5, 9], "OpenJD's step");
+        assert_eq!(frames("3-3"), [3], "an OpenJD chunk of one frame");
         assert_eq!(frames("1, 5,10-12"), [1, 5, 10, 11, 12]);
         assert_eq!(frames("12"), [12]);
         assert_eq!(frames("3,1-3"), [1, 2, 3], "sorted, each once");

@@ -11,6 +11,7 @@ pub mod anim;
 pub mod chan;
 pub mod frames;
 pub mod pattern;
+pub mod state;
 
 use crate::scene::{SceneDesc, SurfaceDesc};
 use crate::{Error, Result};
