@@ -1,0 +1,193 @@
+//! A shot on a real Slurm: a one-node cluster on this machine (`.ci/slurm-cluster.sh`:
+//! munged, slurmctld and slurmd from Debian's packages, everything in a temporary folder),
+//! `sunshaft farm slurm --submit` of a tiled shot, and the merged frames against a local
+//! render; then a task killed and re-queued by Slurm, and a task cancelled (which cancels
+//! the merges that wait for it) and the job submitted again. Needs root and the packages
+//! (`.ci/run` installs them); SKIPPED loudly where either is missing, a failure under CI.
+
+mod common;
+
+use common::*;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+const CLUSTER: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/.ci/slurm-cluster.sh");
+
+/// A 3-frame shot, 32×40 (three 16-row bands).
+const SHOT: &str = "[shot]\nframes = \"1-3\"\nasset = \"shafts\"\nversion = 1\n\
+    [camera]\nwidth = 32\nheight = 40\nlook_at = [0, -1, -5]\n\
+    [[camera.keys]]\nframe = 1\nposition = [0, -3, 0]\n\
+    [[camera.keys]]\nframe = 3\nposition = [1, -2.5, -1]\n\
+    [surface.waves]\nresolution = 24\nsize = 20\n";
+
+/// A one-node cluster, stopped (its jobs cancelled, its daemons killed by PID) when dropped.
+struct Cluster {
+    dir: tempfile::TempDir,
+}
+
+impl Cluster {
+    fn up() -> Option<Cluster> {
+        let root = Command::new("id").arg("-u").output().is_ok_and(|o| o.stdout.starts_with(b"0\n"));
+        let installed = Path::new("/usr/sbin/slurmctld").exists() && Path::new("/usr/bin/sbatch").exists();
+        if !(root && installed) {
+            let what = if root {
+                "Slurm (Debian slurmctld slurmd slurm-client munge)"
+            } else {
+                "root (to run Slurm's daemons)"
+            };
+            assert!(
+                std::env::var_os("CI").is_none(),
+                "{what} is missing, and CI must have it (.ci/run installs Slurm)"
+            );
+            eprintln!("SKIPPED: {what} is not here; the real-Slurm test did not run");
+            return None;
+        }
+        // A short path: Unix socket names (munge's, slurmstepd's) are limited in length.
+        let dir = tempfile::Builder::new().prefix("slurm").tempdir_in("/tmp").unwrap();
+        let out = Command::new("bash").args([CLUSTER, "up"]).arg(dir.path()).output().unwrap();
+        assert!(out.status.success(), "the test cluster did not come up:\n{}", String::from_utf8_lossy(&out.stderr));
+        Some(Cluster { dir })
+    }
+
+    /// A Slurm client command for this cluster.
+    fn command(&self, program: &str) -> Command {
+        let mut cmd = Command::new(program);
+        cmd.env("SLURM_CONF", self.dir.path().join("slurm.conf"));
+        cmd
+    }
+
+    fn output(&self, program: &str, args: &[&str]) -> String {
+        let out = self.command(program).args(args).output().unwrap();
+        assert!(out.status.success(), "{program} {args:?}: {}", String::from_utf8_lossy(&out.stderr));
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    }
+
+    /// The state of a job or task (`squeue -t all`: finished jobs stay listed a while).
+    fn state(&self, job: &str) -> String {
+        self.output("squeue", &["-h", "-t", "all", "-j", job, "-o", "%T"]).lines().next().unwrap_or("").to_string()
+    }
+
+    /// Waits until none of `jobs` is pending, running or completing.
+    fn wait_done(&self, jobs: &[String]) {
+        let start = Instant::now();
+        while !self.output("squeue", &["-h", "-j", &jobs.join(","), "-o", "%i"]).trim().is_empty() {
+            assert!(start.elapsed() < Duration::from_secs(120), "jobs {jobs:?} still queued after 2 minutes");
+            std::thread::sleep(Duration::from_millis(200));
+        }
+    }
+
+    fn wait_state(&self, job: &str, state: &str) {
+        let start = Instant::now();
+        while self.state(job) != state {
+            assert!(start.elapsed() < Duration::from_secs(60), "{job} never {state} (now {})", self.state(job));
+            std::thread::sleep(Duration::from_millis(100));
+        }
+    }
+
+    /// `sunshaft farm slurm ARGS --submit` in `dir`: the job ids it printed.
+    fn submit(&self, dir: &Path, args: &[&str]) -> Vec<String> {
+        let mut cmd = sunshaft(dir);
+        cmd.env("SLURM_CONF", self.dir.path().join("slurm.conf"));
+        let farm = [&["farm", "slurm", "scene.toml", "-o", "job.sh", "--submit", "--cpus", "1"][..], args].concat();
+        let run = run(cmd, &farm).success();
+        let ids: Vec<String> = run
+            .stdout
+            .lines()
+            .filter_map(|l| l.strip_prefix("slurm job ")?.split(':').next())
+            .map(String::from)
+            .collect();
+        assert!(!ids.is_empty(), "{}", run.describe());
+        ids
+    }
+}
+
+impl Drop for Cluster {
+    fn drop(&mut self) {
+        let out = Command::new("bash").args([CLUSTER, "down"]).arg(self.dir.path()).output();
+        if let Ok(out) = out
+            && !out.status.success()
+        {
+            eprintln!("stopping the test cluster: {}", String::from_utf8_lossy(&out.stderr));
+        }
+    }
+}
+
+fn frame_path(dir: &Path, frame: i64) -> PathBuf {
+    dir.join(format!("renders/shafts/v001/shafts_v001.{frame:04}.exr"))
+}
+
+fn assert_frames_equal(dir: &Path, want: &[Exr], what: &str) {
+    for (i, w) in want.iter().enumerate() {
+        let got = check_exr(&frame_path(dir, i as i64 + 1), 32, 40);
+        let same = got.pixels.iter().zip(&w.pixels).all(|(a, b)| a.map(f32::to_bits) == b.map(f32::to_bits));
+        assert!(same, "{what}: frame {} differs from the local render", i + 1);
+    }
+}
+
+/// A stand-in for the path to sunshaft on the farm's machines that waits `seconds` first,
+/// so that a task is still running when the test kills it.
+fn slow_sunshaft(dir: &Path, seconds: f64) -> PathBuf {
+    let path = dir.join("slow-sunshaft");
+    let script = format!("#!/bin/sh\nsleep {seconds}\nexec {} \"$@\"\n", env!("CARGO_BIN_EXE_sunshaft"));
+    std::fs::write(&path, script).unwrap();
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o755)).unwrap();
+    path
+}
+
+#[test]
+fn a_tiled_shot_on_a_real_slurm_comes_back_right() {
+    let Some(cluster) = Cluster::up() else { return };
+    let start = Instant::now();
+    let dir = tempdir();
+    write_scene(dir.path(), SHOT, None);
+    sunshaft_in(dir.path(), &["render", "scene.toml", "-o", "ref/f.{frame:04}.exr", "-q"]).success();
+    let want: Vec<Exr> = (1..=3).map(|f| read_exr(&dir.path().join(format!("ref/f.{f:04}.exr")))).collect();
+
+    // 3 frames × 2 bands, then 3 merges after them; the cluster's MaxArraySize asked.
+    let ids = cluster.submit(dir.path(), &["--tiles", "2"]);
+    assert_eq!(ids.len(), 2, "a render array and a merge array: {ids:?}");
+    cluster.wait_done(&ids);
+    assert_eq!(cluster.state(&ids[1]), "COMPLETED", "the merge array");
+    assert_frames_equal(dir.path(), &want, "submitted");
+    let logs = names_in(&dir.path().join("logs"));
+    assert!(logs.iter().any(|l| l == "shafts_v001.0003.tile2of2.log"), "{logs:?}");
+    eprintln!("real Slurm: 6 band tasks and 3 merges in {:.1} s", start.elapsed().as_secs_f64());
+
+    // Slurm kills a running band task and puts it back in the queue (a preemption): it runs
+    // again, the merges still wait for it, and the frames are right.
+    std::fs::remove_dir_all(dir.path().join("renders")).unwrap();
+    let slow = slow_sunshaft(dir.path(), 2.0);
+    let slow = slow.to_string_lossy();
+    let ids = cluster.submit(dir.path(), &["--tiles", "2", "--sunshaft", &slow]);
+    let task = format!("{}_1", ids[0]);
+    cluster.wait_state(&task, "RUNNING");
+    cluster.output("scontrol", &["requeue", &task]);
+    cluster.wait_state(&task, "PENDING");
+    // Slurm holds a re-queued job back a while (its credential's lifetime); start it now.
+    cluster.output("scontrol", &["update", &format!("JobId={task}"), "StartTime=now"]);
+    cluster.wait_done(&ids);
+    assert_eq!(cluster.state(&ids[1]), "COMPLETED", "the merges after a re-queued task");
+    assert_frames_equal(dir.path(), &want, "re-queued");
+
+    // A band task cancelled: Slurm cancels the merges waiting for it (afterok,
+    // --kill-on-invalid-dep); the same job submitted again renders only what is missing.
+    std::fs::remove_dir_all(dir.path().join("renders")).unwrap();
+    let ids = cluster.submit(dir.path(), &["--tiles", "2", "--sunshaft", &slow]);
+    let task = format!("{}_3", ids[0]);
+    cluster.wait_state(&task, "RUNNING");
+    cluster.output("scancel", &[&task]);
+    cluster.wait_done(&ids);
+    assert_eq!(cluster.state(&task), "CANCELLED");
+    assert_eq!(cluster.state(&ids[1]), "CANCELLED", "the merges that waited for the cancelled band");
+    let status = sunshaft_in(dir.path(), &["farm", "status", "scene.toml", "--tiles", "2"]).success();
+    assert!(status.stdout.contains("band 2/2: missing"), "{}", status.describe());
+    let again = cluster.submit(dir.path(), &["--tiles", "2"]);
+    cluster.wait_done(&again);
+    assert_eq!(cluster.state(&again[1]), "COMPLETED", "the merges of the job submitted again");
+    assert_frames_equal(dir.path(), &want, "submitted again");
+    let log = std::fs::read_to_string(dir.path().join("logs/shafts_v001.0001.tile1of2.log")).unwrap();
+    assert!(log.contains("frame 1: skipped"), "the second submission rendered a complete band again:\n{log}");
+    eprintln!("real Slurm test: {:.1} s in all", start.elapsed().as_secs_f64());
+}
