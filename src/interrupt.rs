@@ -1,5 +1,7 @@
 //! Ctrl-C (SIGINT, and SIGTERM and SIGHUP as a farm sends them) during `sunshaft render`:
-//! the user is told what was written, and the exit code is 130.
+//! the user is told what was written, and the exit code is 128 + the signal's number, as a
+//! shell reports it (130 for SIGINT, 143 for SIGTERM, 129 for SIGHUP), so that a farm's
+//! wrapper sees which signal ended the task.
 //!
 //! Before the outputs are written, an interrupt ends the process at once: nothing was
 //! written (every output goes to a temporary name first, and none exists yet). While an
@@ -10,8 +12,20 @@
 use indicatif::ProgressBar;
 use std::sync::Mutex;
 
-/// The exit code of an interrupted run (128 + SIGINT, as a shell reports it).
-pub const EXIT_CODE: i32 = 130;
+/// The signals that stop a run.
+const SIGNALS: [i32; 3] = [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM, signal_hook::consts::SIGHUP];
+
+/// The exit code of a run stopped by `signal`.
+fn exit_code(signal: i32) -> i32 {
+    128 + signal
+}
+
+/// The signal that stopped the run (0 until one comes).
+static SIGNAL: std::sync::atomic::AtomicI32 = std::sync::atomic::AtomicI32::new(0);
+
+fn exit() -> ! {
+    std::process::exit(exit_code(SIGNAL.load(std::sync::atomic::Ordering::SeqCst)))
+}
 
 /// Where the run is.
 enum Phase {
@@ -41,27 +55,40 @@ fn remove_streaming() {
 }
 
 /// Installs the handler for this run (once per process); `bars` are cleared on an interrupt.
+/// The signals are taken by signal-hook's iterator, on a thread of its own: what the handler
+/// does (locks, printing, exiting) runs there, not in the signal's context.
 pub fn install(bars: Vec<ProgressBar>) -> anyhow::Result<()> {
     working(bars, String::new());
-    ctrlc::set_handler(|| {
-        let mut phase = lock();
-        match phase.as_mut() {
-            Some(Phase::Writing { interrupted }) => *interrupted = true,
-            Some(Phase::Working { bars, kept }) => {
-                bars.iter().for_each(ProgressBar::finish_and_clear);
-                remove_streaming();
-                if kept.is_empty() {
-                    eprintln!("sunshaft: interrupted: nothing written");
-                } else {
-                    eprintln!("sunshaft: interrupted: {kept}");
-                }
-                // The lock is held until the process ends: no write can begin.
-                std::process::exit(EXIT_CODE);
-            }
-            None => std::process::exit(EXIT_CODE),
+    let mut signals = signal_hook::iterator::Signals::new(SIGNALS)
+        .map_err(|e| anyhow::anyhow!("cannot install the Ctrl-C handler: {e}"))?;
+    std::thread::spawn(move || {
+        for signal in signals.forever() {
+            handle(signal);
         }
-    })
-    .map_err(|e| anyhow::anyhow!("cannot install the Ctrl-C handler: {e}"))
+    });
+    Ok(())
+}
+
+fn handle(signal: i32) {
+    let mut phase = lock();
+    // The first signal decides the exit code.
+    let _ =
+        SIGNAL.compare_exchange(0, signal, std::sync::atomic::Ordering::SeqCst, std::sync::atomic::Ordering::SeqCst);
+    match phase.as_mut() {
+        Some(Phase::Writing { interrupted }) => *interrupted = true,
+        Some(Phase::Working { bars, kept }) => {
+            bars.iter().for_each(ProgressBar::finish_and_clear);
+            remove_streaming();
+            if kept.is_empty() {
+                eprintln!("sunshaft: interrupted: nothing written");
+            } else {
+                eprintln!("sunshaft: interrupted: {kept}");
+            }
+            // The lock is held until the process ends: no write can begin.
+            exit();
+        }
+        None => exit(),
+    }
 }
 
 /// Back to rendering (the next frame of a shot): an interrupt ends the run at once, saying
@@ -72,7 +99,7 @@ pub fn working(bars: Vec<ProgressBar>, kept: String) {
         // A signal came after the last write's check.
         bars.iter().for_each(ProgressBar::finish_and_clear);
         eprintln!("sunshaft: interrupted: {kept}");
-        std::process::exit(EXIT_CODE);
+        exit();
     }
     *phase = Some(Phase::Working { bars, kept });
 }
@@ -89,7 +116,7 @@ pub fn after_write(written: &[String], skipped: &[String]) {
         let kept = written.join(" and ");
         let rest = if skipped.is_empty() { String::new() } else { format!("; not written: {}", skipped.join(", ")) };
         eprintln!("sunshaft: interrupted: wrote {kept} (complete){rest}");
-        std::process::exit(EXIT_CODE);
+        exit();
     }
 }
 

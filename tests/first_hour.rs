@@ -201,8 +201,9 @@ fn help_texts_have_no_internal_wording() {
 }
 
 /// Sends `signal` to a render of a huge image once it is rendering, and checks that it stops
-/// at once, says that nothing was written, exits with 130 and leaves no file behind.
-fn interrupt_render(signal: &str) {
+/// at once, says that nothing was written, exits with `code` (128 + the signal) and leaves no
+/// file behind.
+fn interrupt_render(signal: &str, code: i32) {
     let dir = tempdir();
     let logs = tempdir();
     let err_path = logs.path().join("stderr");
@@ -231,19 +232,19 @@ fn interrupt_render(signal: &str) {
         std::thread::sleep(Duration::from_millis(10));
     };
     let stderr = std::fs::read_to_string(&err_path).unwrap();
-    assert_eq!(status.code(), Some(130), "{stderr}");
+    assert_eq!(status.code(), Some(code), "{stderr}");
     assert!(stderr.contains("sunshaft: interrupted: nothing written"), "{stderr}");
     assert_files(dir.path(), &[]);
 }
 
 #[test]
 fn ctrl_c_says_nothing_was_written() {
-    interrupt_render("-INT");
+    interrupt_render("-INT", 130);
 }
 
 #[test]
 fn a_farms_sigterm_says_nothing_was_written() {
-    interrupt_render("-TERM");
+    interrupt_render("-TERM", 143);
 }
 
 /// A scene that asks for more memory than the machine has is refused at validation, naming
@@ -296,4 +297,9 @@ fn a_kill_at_any_moment_leaves_no_corrupt_file() {
     let left: Vec<String> = names_in(dir.path()).into_iter().filter(|n| n.starts_with('.')).collect();
     assert!(left.is_empty(), "temporaries left after the next run: {left:?}");
     assert_files(dir.path(), &["k.exr", "k.png"]);
+}
+
+#[test]
+fn a_hangup_says_nothing_was_written() {
+    interrupt_render("-HUP", 129);
 }

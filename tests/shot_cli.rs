@@ -255,3 +255,49 @@ fn bad_shots_write_nothing() {
     write_scene(dir.path(), &SHOT.replace("position = [1, -2.5, -1]", "position = [1, 5, -1]"), None);
     sunshaft_in(dir.path(), &["render", "scene.toml"]).failure(&["frame 2:", "above the water surface"]);
 }
+
+/// SIGKILL at many moments of a shot (preparing, rendering, writing a frame's EXR and PNG,
+/// between frames): every frame's EXR is absent or complete and equal to a whole run's, every
+/// preview absent or a whole PNG, and the next run finishes the shot and leaves no temporary.
+#[test]
+fn a_kill_at_any_moment_of_a_shot_leaves_only_whole_frames() {
+    let dir = tempdir();
+    let shot = SHOT
+        .replace("version = 1", "version = 1\npreview = true")
+        .replace("width = 32\nheight = 18", "width = 160\nheight = 90");
+    write_scene(dir.path(), &shot, None);
+    let render = ["render", "scene.toml", "-q"];
+    let start = Instant::now();
+    sunshaft_in(dir.path(), &render).success();
+    let whole = start.elapsed();
+    let want: Vec<Exr> = (1..=5).map(|f| read_exr(&frame_path(dir.path(), 1, f))).collect();
+    for k in 0..16 {
+        // Every other kill starts from nothing; the rest resume what the last one left.
+        if k % 2 == 0 {
+            let _ = std::fs::remove_dir_all(dir.path().join("renders"));
+        }
+        let mut child = sunshaft(dir.path()).args(render).stdin(Stdio::null()).spawn().unwrap();
+        std::thread::sleep(whole.mul_f64((k / 2) as f64 / 7.0));
+        let _ = child.kill(); // SIGKILL
+        child.wait().unwrap();
+        for f in 1..=5 {
+            let exr = frame_path(dir.path(), 1, f);
+            if exr.exists() {
+                let got = read_exr(&exr);
+                assert!(got.pixels == want[f as usize - 1].pixels, "kill {k}: frame {f} is not the whole frame");
+            }
+            let png = exr.with_extension("png");
+            if png.exists() {
+                check_png(&png, 160, 90);
+            }
+        }
+    }
+    sunshaft_in(dir.path(), &render).success();
+    let folder = dir.path().join("renders/shafts/v001");
+    let left: Vec<String> = names_in(&folder).into_iter().filter(|n| n.starts_with('.')).collect();
+    assert!(left.is_empty(), "temporaries left after the next run: {left:?}");
+    let mut names: Vec<String> =
+        (1..=5).flat_map(|f| ["exr", "png"].map(|e| format!("shafts_v001.{f:04}.{e}"))).collect();
+    names.sort();
+    assert_files(&folder, &names.iter().map(String::as_str).collect::<Vec<_>>());
+}
