@@ -3,6 +3,7 @@
 #
 #   slurm-cluster.sh up   DIR   # DIR from `mktemp -d`; prints `export SLURM_CONF=DIR/slurm.conf`
 #   slurm-cluster.sh down DIR   # cancels all jobs, stops slurmd, slurmctld, munged (by PID)
+#   slurm-cluster.sh requeue DIR JOBID_TASK   # kill a RUNNING job/array task, run it again now
 #
 # Everything (config, munge key+socket, state, spool, logs, pid files) lives under DIR.
 # stdout carries only the `export SLURM_CONF=...` line (so `eval "$(slurm-cluster.sh up DIR)"`
@@ -366,14 +367,40 @@ cmd_down() {
     log "cluster in $DIR stopped"
 }
 
+# Kill one running job / array task mid-run and run it again, keeping afterok dependents
+# alive. Tested recipe (Slurm 22.05):
+#  - use 'scontrol requeue', never scancel: a cancelled task can be requeued and rerun, but
+#    the array keeps the failure, so afterok dependents end DependencyNeverSatisfied;
+#  - a requeued job gets BeginTime = now + cred_expire + 1; 'StartTime=now' clears it, but
+#    only once the job is PENDING again (while COMPLETING the update is overwritten);
+#  - slurmd rejects a relaunch whose credential is from the same second as the requeue's
+#    revocation ("Job credential revoked" -> task FAILED, dependents cancelled): 16 of 20
+#    immediate relaunches failed, so wait 2 s before StartTime=now (55/55 fine with >= 1 s).
+cmd_requeue() {
+    local job=$1 i st
+    export SLURM_CONF="$DIR/slurm.conf"
+    scontrol requeue "$job" || die "scontrol requeue $job failed"
+    for ((i = 0; i < 300; i++)); do
+        st=$(squeue -h -j "$job" -o %T 2>/dev/null | head -n1 || true)
+        [ "$st" = PENDING ] && break
+        sleep 0.1
+    done
+    [ "$st" = PENDING ] || die "$job did not return to PENDING (state '$st')"
+    sleep 2
+    scontrol update JobId="$job" StartTime=now || die "could not clear BeginTime of $job"
+}
+
+usage() { echo "usage: $0 up DIR | down DIR | requeue DIR JOBID[_TASK]" >&2; exit 2; }
+
 main() {
-    [ $# -eq 2 ] || { echo "usage: $0 up|down DIR" >&2; exit 2; }
+    [ $# -ge 2 ] || usage
     [ "$(id -u)" = 0 ] || die "must run as root"
     DIR=$(cd "$2" 2>/dev/null && pwd -P) || die "no such directory: $2"
     case "$1" in
-        up) cmd_up ;;
-        down) cmd_down ;;
-        *) echo "usage: $0 up|down DIR" >&2; exit 2 ;;
+        up) [ $# -eq 2 ] || usage; cmd_up ;;
+        down) [ $# -eq 2 ] || usage; cmd_down ;;
+        requeue) [ $# -eq 3 ] || usage; cmd_requeue "$3" ;;
+        *) usage ;;
     esac
 }
 

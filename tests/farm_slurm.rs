@@ -163,10 +163,11 @@ fn a_tiled_shot_on_a_real_slurm_comes_back_right() {
     let ids = cluster.submit(dir.path(), &["--tiles", "2", "--sunshaft", &slow]);
     let task = format!("{}_1", ids[0]);
     cluster.wait_state(&task, "RUNNING");
-    cluster.output("scontrol", &["requeue", &task]);
-    cluster.wait_state(&task, "PENDING");
-    // Slurm holds a re-queued job back a while (its credential's lifetime); start it now.
-    cluster.output("scontrol", &["update", &format!("JobId={task}"), "StartTime=now"]);
+    // `scontrol requeue`, then (once the task is pending and its old credential is a second
+    // or two old, else slurmd refuses the launch) start it now instead of after the
+    // credential's lifetime: .ci/slurm-cluster.sh's recipe.
+    let out = Command::new("bash").args([CLUSTER, "requeue"]).arg(cluster.dir.path()).arg(&task).output().unwrap();
+    assert!(out.status.success(), "requeue {task}: {}", String::from_utf8_lossy(&out.stderr));
     cluster.wait_done(&ids);
     assert_eq!(cluster.state(&ids[1]), "COMPLETED", "the merges after a re-queued task");
     assert_frames_equal(dir.path(), &want, "re-queued");

@@ -33,6 +33,50 @@ pub struct BeamBuild {
     pub zero_area: usize,
     /// Triangles facing away from the sun (model "physical": no light enters): skipped.
     pub facing_away: usize,
+    /// Triangles with the same three corners as an earlier one (by position, so also through
+    /// coincident vertices): skipped, or their light would count twice.
+    pub duplicates: usize,
+}
+
+/// Marks every triangle whose three corner positions (in any order) are those of an earlier
+/// triangle. Sorting (hash, index) pairs in parallel and comparing neighbours takes 7–12 ms
+/// for the production surface's 131,072 triangles on 2 cores (a hash set of the corners took
+/// 35–70 ms), of its 0.4–0.5 s preparation.
+fn duplicate_triangles(mesh: &Mesh) -> Vec<bool> {
+    let key = |tri: &[u32; 3]| {
+        // -0.0 and 0.0 are one position.
+        let mut k = tri.map(|i| mesh.positions[i as usize].to_array().map(|c| (c + 0.0).to_bits()));
+        k.sort_unstable();
+        k
+    };
+    let mut order: Vec<(u64, u32)> = mesh
+        .triangles
+        .par_iter()
+        .enumerate()
+        .map(|(i, tri)| {
+            // FNV-1a over the sorted corners' bits: equal corners, equal hash.
+            let h = key(tri)
+                .iter()
+                .flatten()
+                .fold(0xcbf2_9ce4_8422_2325_u64, |h, &b| (h ^ b).wrapping_mul(0x100_0000_01b3));
+            (h, i as u32)
+        })
+        .collect();
+    order.par_sort_unstable();
+    let mut duplicate = vec![false; mesh.triangles.len()];
+    let mut run = 0;
+    while run < order.len() {
+        let end = run + order[run..].iter().take_while(|(h, _)| *h == order[run].0).count();
+        // Within one hash, by increasing index: each triangle against the earlier ones.
+        for a in run + 1..end {
+            let ka = key(&mesh.triangles[order[a].1 as usize]);
+            if (run..a).any(|b| key(&mesh.triangles[order[b].1 as usize]) == ka) {
+                duplicate[order[a].1 as usize] = true;
+            }
+        }
+        run = end;
+    }
+    duplicate
 }
 
 /// Refracts the sun at every vertex and builds one beam per triangle (SPEC.md, Beams and
@@ -52,11 +96,17 @@ pub fn build_beams(mesh: &Mesh, settings: &BeamSettings) -> BeamBuild {
         Beam(Box<Beam>),
         ZeroArea,
         FacingAway,
+        Duplicate,
     }
+    let duplicate = duplicate_triangles(mesh);
     let outcomes: Vec<Outcome> = mesh
         .triangles
         .par_iter()
-        .map(|tri| {
+        .zip(&duplicate)
+        .map(|(tri, &duplicate)| {
+            if duplicate {
+                return Outcome::Duplicate;
+            }
             let mut idx = tri.map(|i| i as usize);
             let pos = idx.map(|i| mesh.positions[i]);
             let mut a2 = (pos[1] - pos[0]).cross(pos[2] - pos[0]);
@@ -90,6 +140,7 @@ pub fn build_beams(mesh: &Mesh, settings: &BeamSettings) -> BeamBuild {
             Outcome::Beam(b) => out.beams.push(*b),
             Outcome::ZeroArea => out.zero_area += 1,
             Outcome::FacingAway => out.facing_away += 1,
+            Outcome::Duplicate => out.duplicates += 1,
         }
     }
     out

@@ -340,8 +340,9 @@ fn sun_direction(s: &Section) -> Result<Option<DVec3>> {
 
 /// `[water]`: the medium below y = 0.
 fn water(s: &Section) -> Result<WaterDesc> {
-    // `ior`: index of refraction of the water (air = 1), > 1. Default 1.33.
-    let ior = s.float("ior", 1.33, Bound::Gt(1.0))?;
+    // `ior`: index of refraction of the water (air = 1), >= 1 (1: no refraction, no
+    // reflection, the light goes straight on). Default 1.33.
+    let ior = s.float("ior", 1.33, Bound::Ge(1.0))?;
     // `sigma_a`: absorption coefficient, RGB, 1/m, each >= 0 (one number = grey). Default
     // [0.35, 0.07, 0.03]: clear tropical sea water, red absorbed strongly.
     let sigma_a = s.rgb("sigma_a", DVec3::new(0.35, 0.07, 0.03))?;

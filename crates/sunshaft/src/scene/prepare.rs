@@ -146,6 +146,12 @@ impl Scene {
         if built.zero_area > 0 {
             warnings.push(format!("skipped {} zero-area triangle(s)", built.zero_area));
         }
+        if built.duplicates > 0 {
+            warnings.push(format!(
+                "skipped {} duplicate triangle(s) (the same three corners as another; their light would count twice)",
+                built.duplicates
+            ));
+        }
         // The beams' mean direction: the sun refracted by a flat surface.
         let axis = crate::beam::optics::refract(desc.sun.direction, DVec3::Y, 1.0 / w.ior).unwrap_or(DVec3::NEG_Y);
         let clock = std::time::Instant::now();

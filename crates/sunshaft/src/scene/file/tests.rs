@@ -219,8 +219,7 @@ fn integers_are_accepted_as_floats_and_scalars_as_grey() {
 #[test]
 fn out_of_range_values() {
     let cases = [
-        ("water", "ior = 1.0", "water.ior: must be > 1.0 (found 1.0)"),
-        ("water", "ior = 0.9", "water.ior: must be > 1.0 (found 0.9)"),
+        ("water", "ior = 0.9", "water.ior: must be >= 1.0 (found 0.9)"),
         ("water", "sigma_a = [0.1, -0.1, 0]", "water.sigma_a: must be >= 0.0 in every channel (found -0.1 in green)"),
         ("water", "sigma_s = -1", "water.sigma_s: must be >= 0.0"),
         ("water", "phase_g = 1", "water.phase_g: must be in (-1.0, 1.0) (found 1.0)"),
