@@ -93,8 +93,19 @@ pub fn bin(stretches: &[Stretch], max_samples: usize, scratch: &mut Scratch, out
         out.extend(scratch.intervals.iter().map(|i| i.sample()));
         return;
     }
-    let (lo, hi) =
-        stretches.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), s| (lo.min(s.z0), hi.max(s.z1)));
+    let bounds = stretches.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), s| (lo.min(s.z0), hi.max(s.z1)));
+    bin_within(stretches, bounds, max_samples, scratch, out);
+}
+
+/// [`bin`] with `max_samples` ≥ 1 and the stretches' depth range (lo, hi) already known
+/// (the nearest z0 and the farthest z1; a caller that gathers the stretches tracks it).
+pub fn bin_within(
+    stretches: &[Stretch],
+    (lo, hi): (f64, f64),
+    max_samples: usize,
+    scratch: &mut Scratch,
+    out: &mut Vec<Sample>,
+) {
     let Scratch { light, begins, ends, intervals, .. } = scratch;
     let mut buckets = Buckets::new(lo, hi, bucket_count(max_samples), light, begins, ends);
     for s in stretches {

@@ -46,7 +46,7 @@ pub fn render_deep_rows_in(
                 || (Tracer::default(), TileScratch::default()),
                 |(tracer, scratch), &(x0, y0)| {
                     let (xs, ys) = ((x0, (x0 + TILE).min(w)), (y0, (y0 + TILE).min(h)));
-                    let tile = deep_tile(tracer, scratch, scene, &offsets, xs, ys, settings);
+                    let tile = deep_tile(tracer, scratch, scene, &offsets, xs, ys, settings, true);
                     (tile, std::mem::take(&mut tracer.totals))
                 },
             )
@@ -86,10 +86,23 @@ struct DeepTile {
 struct TileScratch {
     stretches: Vec<Vec<Stretch>>,
     bins: deep::Scratch,
+    /// One packet's stretches, lane by lane (one ray a pixel: see [`deep_tile`]).
+    lanes: [Vec<Stretch>; PACKET],
+    /// Each pixel's samples at a stride of `max_samples`, until the tile is assembled.
+    slots: Vec<Sample>,
+    samples: Vec<Sample>,
 }
 
 /// Traces one tile, collecting each pixel's stretches, then bins them.
+///
+/// With one ray a pixel, in packets, and merged bins (`max_samples` > 0), a packet's pixels
+/// are complete once it is traced: they are binned right away, from stretch buffers of one
+/// packet that stay in the cache (a tile's stretches, some 200 a pixel, do not: holding them
+/// all made the deep job 2.1× the flat one on the production frame). The samples are the
+/// same either way: each pixel's stretches arrive in the same order (`per_packet` = false
+/// takes the general way, for the test that compares the two).
 #[multiversion::multiversion(targets("x86_64+avx2"))]
+#[allow(clippy::too_many_arguments)]
 fn deep_tile(
     tracer: &mut Tracer,
     scratch: &mut TileScratch,
@@ -98,11 +111,10 @@ fn deep_tile(
     (x0, x1): (usize, usize),
     (y0, y1): (usize, usize),
     settings: &DeepSettings,
+    per_packet: bool,
 ) -> DeepTile {
     let tw = x1 - x0;
-    let stretches = &mut scratch.stretches;
-    stretches.resize_with(tw * (y1 - y0), Vec::new);
-    stretches.iter_mut().for_each(Vec::clear);
+    let n = tw * (y1 - y0);
     let index = |(a, b): (usize, usize)| (b - y0) * tw + a - x0;
     let weight = 1.0 / offsets.len() as f64;
     let forward = scene.camera.forward();
@@ -115,6 +127,52 @@ fn deep_tile(
         list.push(Stretch { z0: a * z, z1: b * z, rgb: (value * weight).to_array() });
     };
     let width = packet_width(scene);
+    let mut tile = DeepTile {
+        flat: Vec::with_capacity(n),
+        counts: Vec::with_capacity(n),
+        samples: Vec::with_capacity(n * settings.max_samples.clamp(1, 16)),
+    };
+    let max = settings.max_samples;
+    if per_packet && width > 1 && offsets.len() == 1 && max > 0 {
+        let TileScratch { lanes, slots, samples, bins, .. } = scratch;
+        const NONE: Sample = Sample { z: 0.0, z_back: 0.0, rgb: [0.0; 3] };
+        slots.clear();
+        slots.resize(n * max, NONE);
+        tile.flat.resize(n, [0.0; 3]);
+        tile.counts.resize(n, 0);
+        for_each_packet(tracer, scene, offsets, (x0, x1), (y0, y1), |tracer, packet, at| {
+            let z: [f64; PACKET] = std::array::from_fn(|k| packet.get(k).map_or(0.0, |r| scale(r.dir)));
+            lanes.iter_mut().for_each(Vec::clear);
+            // Each lane's depth range and flat sum, kept as its stretches come.
+            let mut bounds = [(f64::INFINITY, f64::NEG_INFINITY); PACKET];
+            let mut flat = [Rgb::ZERO; PACKET];
+            let stats = tracer.trace_packet(scene, packet, width, |lane, _, c| {
+                let (z0, z1) = (c.span.a * z[lane], c.span.b * z[lane]);
+                let rgb = c.value * weight;
+                let b = &mut bounds[lane];
+                *b = (b.0.min(z0), b.1.max(z1));
+                flat[lane] += rgb;
+                lanes[lane].push(Stretch { z0, z1, rgb: rgb.to_array() });
+            });
+            for s in &stats[..packet.len()] {
+                tracer.totals.add(&RayTotals::ray(s));
+            }
+            for (lane, &pixel) in at.iter().enumerate() {
+                let k = index(pixel);
+                tile.flat[k] = flat[lane].to_array().map(|c| c as f32);
+                deep::bin_within(&lanes[lane], bounds[lane], max, bins, samples);
+                tile.counts[k] = samples.len() as u32;
+                slots[k * max..k * max + samples.len()].copy_from_slice(samples);
+            }
+        });
+        for (k, &count) in tile.counts.iter().enumerate() {
+            tile.samples.extend_from_slice(&slots[k * max..k * max + count as usize]);
+        }
+        return tile;
+    }
+    let stretches = &mut scratch.stretches;
+    stretches.resize_with(n, Vec::new);
+    stretches.iter_mut().for_each(Vec::clear);
     if width == 1 {
         for j in y0..y1 {
             for i in x0..x1 {
@@ -138,21 +196,19 @@ fn deep_tile(
             }
         });
     }
-    let n = tw * (y1 - y0);
-    let mut tile = DeepTile {
-        flat: Vec::with_capacity(n),
-        counts: Vec::with_capacity(n),
-        samples: Vec::with_capacity(n * settings.max_samples.clamp(1, 16)),
-    };
-    let mut samples = Vec::new();
+    let samples = &mut scratch.samples;
     for list in &stretches[..n] {
-        let flat = list.iter().fold([0.0f64; 3], |acc, s| std::array::from_fn(|c| acc[c] + s.rgb[c]));
-        deep::bin(list, settings.max_samples, &mut scratch.bins, &mut samples);
-        tile.flat.push(flat.map(|c| c as f32));
+        deep::bin(list, max, &mut scratch.bins, samples);
+        tile.flat.push(flat_sum(list));
         tile.counts.push(samples.len() as u32);
-        tile.samples.extend_from_slice(&samples);
+        tile.samples.extend_from_slice(samples);
     }
     tile
+}
+
+/// The flat pixel: the sum of its stretches.
+fn flat_sum(stretches: &[Stretch]) -> [f32; 3] {
+    stretches.iter().fold([0.0f64; 3], |acc, s| std::array::from_fn(|c| acc[c] + s.rgb[c])).map(|c| c as f32)
 }
 
 /// Renders `scene` flat and deep, streaming the deep image to `path` band by band (one row
@@ -188,4 +244,38 @@ pub fn render_deep_file(
         progress(rows.end * w, w * h);
     }
     Ok((image, writer.finish()?, totals))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::file::default_scene;
+
+    /// Binning each packet's pixels as soon as it is traced gives the samples (and flat
+    /// pixels) that binning the whole tile's stretches at the end gives, bit for bit.
+    #[test]
+    fn binning_per_packet_is_binning_per_tile() {
+        let set: Vec<String> =
+            ["camera.width=40", "camera.height=24", "surface.ocean.resolution=32", "deep.max_samples=3"]
+                .map(String::from)
+                .to_vec();
+        let scene = Scene::load(default_scene(&set).unwrap()).unwrap();
+        if packet_width(&scene) == 1 {
+            eprintln!("SKIPPED: no packet kernel on this machine (AVX2 or AVX-512 missing)");
+            return;
+        }
+        let offsets = scene.camera.offsets();
+        let settings = &scene.desc.deep;
+        let (mut tracer, mut scratch) = (Tracer::default(), TileScratch::default());
+        let mut samples = 0;
+        for (x0, y0) in [(0, 0), (16, 0), (32, 16)] {
+            let (xs, ys) = ((x0, (x0 + TILE).min(40)), (y0, (y0 + TILE).min(24)));
+            let a = deep_tile(&mut tracer, &mut scratch, &scene, &offsets, xs, ys, settings, true);
+            let b = deep_tile(&mut tracer, &mut scratch, &scene, &offsets, xs, ys, settings, false);
+            assert_eq!((a.counts.clone(), a.flat.clone()), (b.counts, b.flat), "tile at {x0}, {y0}");
+            assert_eq!(a.samples, b.samples, "tile at {x0}, {y0}");
+            samples += a.samples.len();
+        }
+        assert!(samples > 100, "too few samples to compare: {samples}");
+    }
 }
