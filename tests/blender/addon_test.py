@@ -118,6 +118,15 @@ for frame in (1, 2, 3):
         vs = [l.split()[1:] for l in f if l.startswith("v ")]
     check(len(vs) == count and close([float(c) for c in vs[0]], first), f"OBJ of frame {frame}")
 check(toml["surface"]["obj"] == "ocean/reef.####.obj", "the OBJ sequence's pattern")
+# sunshaft's own FFT ocean instead of the mesh: a [surface.ocean] table, then the mesh again.
+s.ocean_source = "FFT"
+s.fft_resolution = 32
+check(bpy.ops.sunshaft.export() == {"FINISHED"}, "export with the FFT ocean")
+with open(path, "rb") as f:
+    fft = tomllib.load(f)["surface"]
+check("obj" not in fft and fft["ocean"]["resolution"] == 32 and fft["ocean"]["tiles"] == [1, 1], "the FFT ocean")
+s.ocean_source = "OBJECT"
+check(bpy.ops.sunshaft.export() == {"FINISHED"}, "export with the mesh again")
 
 # Preview (the current frame at a quarter size) and Render (the range) through the binary.
 scene.frame_set(2)
