@@ -3,11 +3,13 @@
 //! frames of an Ocean-modifier mesh under an animated camera and sun and compare the scene
 //! file with Blender's matrices, Preview and Render through this binary, bad setups reported);
 //! then the exported scene, rendered here from the command line, gives the frames Blender's
-//! Render gave. `.ci/run` installs Blender; SKIPPED loudly where it is missing, a failure
-//! under CI.
+//! Render gave; and where a real Slurm can run (root, Debian's packages), Submit sends the
+//! shot to a one-node cluster of the test's own and the frames it renders are those too.
+//! `.ci/run` installs Blender and Slurm; SKIPPED loudly where missing, a failure under CI.
 
 mod common;
 
+use common::slurm::Cluster;
 use common::*;
 use std::process::Command;
 
@@ -18,7 +20,12 @@ fn the_blender_add_on_exports_previews_and_renders_the_shot() {
     }
     let dir = tempdir();
     let repo = env!("CARGO_MANIFEST_DIR");
-    let out = Command::new("blender")
+    let cluster = Cluster::up();
+    let mut blender = Command::new("blender");
+    if let Some(c) = &cluster {
+        blender.env("SLURM_CONF", c.dir.path().join("slurm.conf"));
+    }
+    let out = blender
         .args(["-b", "--factory-startup", "--python-exit-code", "1", "--python"])
         .arg(format!("{repo}/tests/blender/addon_test.py"))
         .arg("--")
@@ -42,5 +49,19 @@ fn the_blender_add_on_exports_previews_and_renders_the_shot() {
         assert!(blender.pixels == cli.pixels, "frame {frame}: Blender's render differs from the command line's");
         let light: f64 = cli.pixels.iter().map(|p| f64::from(p[0] + p[1] + p[2])).sum();
         assert!(light > 0.0, "frame {frame} is black");
+    }
+    // Submitted from Blender: the farm's frames (version 2) once the queue is empty.
+    if let Some(c) = &cluster {
+        assert!(result.contains("\"submitted\": true"), "{result}");
+        let start = std::time::Instant::now();
+        while !c.output("squeue", &["-h", "-o", "%i"]).trim().is_empty() {
+            assert!(start.elapsed().as_secs() < 120, "the submitted jobs still run after 2 minutes");
+            std::thread::sleep(std::time::Duration::from_millis(200));
+        }
+        for frame in 1..=3 {
+            let farm = read_exr(&shot.join(format!("renders/reef/v002/reef_v002.{frame:04}.exr")));
+            let cli = read_exr(&shot.join(format!("cli/f.{frame:04}.exr")));
+            assert!(farm.pixels == cli.pixels, "frame {frame}: the farm's render differs");
+        }
     }
 }

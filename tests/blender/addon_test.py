@@ -133,6 +133,15 @@ scene.frame_set(2)
 check(bpy.ops.sunshaft.preview() == {"FINISHED"}, "preview finished")
 png = os.path.join(out, "shot", "preview", "preview.0002.png")
 check(os.path.getsize(png) > 0 and bpy.data.images["sunshaft preview"].size[0] == 24, "preview image")
+# Live preview: moving the camera renders the preview again.
+os.remove(png)
+s.live_preview = True
+cam.location.x += 0.5
+bpy.context.view_layer.update()
+check(os.path.exists(png), "live preview after the camera moved")
+s.live_preview = False
+cam.location.x -= 0.5
+bpy.context.view_layer.update()
 check(bpy.ops.sunshaft.render() == {"FINISHED"}, "render finished")
 for frame in (1, 2, 3):
     exr = os.path.join(out, "shot", "renders", "reef", "v001", f"reef_v001.{frame:04d}.exr")
@@ -151,6 +160,19 @@ def reported(operator, words):
     raise AssertionError(f"no report for {words}")
 
 
+# Submit to the real Slurm the Rust side started (SLURM_CONF set), as version 2: the farm
+# renders the frames; the Rust side waits for the queue and checks them.
+if os.environ.get("SLURM_CONF"):
+    s.version = 2
+    check(bpy.ops.sunshaft.submit() == {"FINISHED"}, "submitted to Slurm")
+    s.version = 1
+    result["submitted"] = True
+
+# Submit where no Slurm is reachable: the farm command's error, reported.
+path_before = os.environ["PATH"]
+os.environ["PATH"] = os.path.join(out, "empty")
+reported(bpy.ops.sunshaft.submit, ["scontrol"])
+os.environ["PATH"] = path_before
 empty = bpy.data.objects.new("not a mesh", None)
 scene.collection.objects.link(empty)
 s.ocean_object = empty

@@ -2,6 +2,8 @@
 //! with a deadline, checking its exit status and stderr, the files it leaves, and its images.
 #![allow(dead_code)] // each test file uses some of them
 
+pub mod slurm;
+
 use std::fmt::Write as _;
 use std::fs::File;
 use std::path::{Path, PathBuf};

@@ -146,6 +146,7 @@ def export(context, frames=None):
         shot.ocean = {"resolution": s.fft_resolution, "size": s.fft_size, "wind_speed": s.fft_wind_speed,
                       "tiles": (1, 1)}
     keep = scene.frame_current
+    _busy.append(True)
     try:
         for frame in range(first, last + 1):
             scene.frame_set(frame)
@@ -167,6 +168,7 @@ def export(context, frames=None):
                 scene_file.write_obj(os.path.join(out, "ocean", f"{s.asset}.{frame:04d}.obj"), vertices, triangles)
     finally:
         scene.frame_set(keep)
+        _busy.pop()
     path = os.path.join(out, f"{s.asset}.toml")
     text = shot.to_toml()
     tmp = f"{path}.tmp-{os.getpid()}"
@@ -201,6 +203,36 @@ class SUNSHAFT_OT_export(bpy.types.Operator):
         return {"FINISHED"}
 
 
+def render_preview(context):
+    """Renders the current frame at the preview scale and loads it as the image "sunshaft
+    preview" (shown in any open image editor); returns what to report."""
+    scene = context.scene
+    s = scene.sunshaft
+    exe = binary(context)
+    frame = scene.frame_current
+    path = export(context, frames=(frame, frame))
+    r = scene.render
+    w = max(16, int(r.resolution_x * r.resolution_percentage / 100 * s.preview_scale))
+    h = max(16, int(r.resolution_y * r.resolution_percentage / 100 * s.preview_scale))
+    out = os.path.join(folder(context), "preview", "preview.{frame:04}.exr")
+    run([exe, "render", path, f"--frames={frame}", "-o", out, "--force", "-q",
+         "--set", f"camera.width={w}", "--set", f"camera.height={h}", "--set", "shot.preview=true"],
+        cwd=folder(context))
+    png = os.path.join(folder(context), "preview", f"preview.{frame:04d}.png")
+    image = bpy.data.images.get("sunshaft preview")
+    if image is None:
+        image = bpy.data.images.load(png)
+        image.name = "sunshaft preview"
+    else:
+        image.filepath = png
+        image.reload()
+    for window in context.window_manager.windows:
+        for area in window.screen.areas:
+            if area.type == "IMAGE_EDITOR":
+                area.spaces.active.image = image
+    return f"sunshaft: preview of frame {frame} at {w}×{h}"
+
+
 class SUNSHAFT_OT_preview(bpy.types.Operator):
     """Render the current frame at reduced size and show it"""
 
@@ -208,35 +240,57 @@ class SUNSHAFT_OT_preview(bpy.types.Operator):
     bl_label = "Preview"
 
     def execute(self, context):
-        scene = context.scene
-        s = scene.sunshaft
         try:
-            exe = binary(context)
-            frame = scene.frame_current
-            path = export(context, frames=(frame, frame))
-            r = scene.render
-            w = max(16, int(r.resolution_x * r.resolution_percentage / 100 * s.preview_scale))
-            h = max(16, int(r.resolution_y * r.resolution_percentage / 100 * s.preview_scale))
-            out = os.path.join(folder(context), "preview", "preview.{frame:04}.exr")
-            run([exe, "render", path, f"--frames={frame}", "-o", out, "--force", "-q",
-                 "--set", f"camera.width={w}", "--set", f"camera.height={h}", "--set", "shot.preview=true"],
-                cwd=folder(context))
+            message = render_preview(context)
         except SetupError as e:
             self.report({"ERROR"}, str(e))
             return {"CANCELLED"}
-        png = os.path.join(folder(context), "preview", f"preview.{frame:04d}.png")
-        image = bpy.data.images.get("sunshaft preview")
-        if image is None:
-            image = bpy.data.images.load(png)
-            image.name = "sunshaft preview"
-        else:
-            image.filepath = png
-            image.reload()
-        for area in (context.screen.areas if context.screen else []):
-            if area.type == "IMAGE_EDITOR":
-                area.spaces.active.image = image
-        self.report({"INFO"}, f"sunshaft: preview of frame {frame} at {w}×{h}")
+        self.report({"INFO"}, message)
         return {"FINISHED"}
+
+
+# Live preview: the camera's and the sun's matrices when the preview was last rendered, per
+# scene; a change re-renders it (after a short pause, so that a drag renders once).
+_last_pose = {}
+_pending = set()
+# Set while the add-on itself changes frames (an export steps through the range): those
+# updates are not the artist moving anything.
+_busy = []
+
+
+def _pose(context):
+    try:
+        cam, sun = _camera(context), _sun(context)
+    except SetupError:
+        return None
+    return tuple(round(c, 6) for o in (cam, sun) for row in o.matrix_world for c in row)
+
+
+def _live_preview(scene_name):
+    _pending.discard(scene_name)
+    try:
+        render_preview(bpy.context)
+    except SetupError as e:
+        print(f"sunshaft: live preview: {e}")
+    finally:
+        # The pose now (the export stepped through frames and back).
+        _last_pose[scene_name] = _pose(bpy.context)
+    return None
+
+
+@bpy.app.handlers.persistent
+def _on_depsgraph_update(scene, _depsgraph):
+    if not scene.sunshaft.live_preview or _busy:
+        return
+    pose = _pose(bpy.context)
+    if pose is None or _last_pose.get(scene.name) == pose:
+        return
+    _last_pose[scene.name] = pose
+    if bpy.app.background:
+        _live_preview(scene.name)
+    elif scene.name not in _pending:
+        _pending.add(scene.name)
+        bpy.app.timers.register(lambda: _live_preview(scene.name), first_interval=0.3)
 
 
 class SUNSHAFT_OT_render(bpy.types.Operator):
@@ -367,6 +421,8 @@ class SunshaftSettings(bpy.types.PropertyGroup):
     version: IntProperty(name="Version", default=0, min=0, description="0: the next free version")
     deep: BoolProperty(name="Deep Images", default=False)
     preview_scale: FloatProperty(name="Preview Scale", default=0.25, min=0.05, max=1.0)
+    live_preview: BoolProperty(name="Live Preview", default=False,
+                               description="Render the preview again whenever the camera or the sun moves")
     tiles: IntProperty(name="Bands per Frame", default=1, min=1, max=64, description="Farm tasks per frame")
 
 
@@ -403,7 +459,7 @@ class SUNSHAFT_PT_render(bpy.types.Panel):
                     "intersection", "max_iterations", "samples"):
             col.prop(s, key)
         col = layout.column(heading="Output")
-        for key in ("folder", "asset", "version", "deep", "preview_scale", "tiles"):
+        for key in ("folder", "asset", "version", "deep", "preview_scale", "live_preview", "tiles"):
             col.prop(s, key)
         row = layout.row()
         row.operator("sunshaft.preview")
@@ -420,9 +476,12 @@ def register():
     for c in CLASSES:
         bpy.utils.register_class(c)
     bpy.types.Scene.sunshaft = PointerProperty(type=SunshaftSettings)
+    bpy.app.handlers.depsgraph_update_post.append(_on_depsgraph_update)
 
 
 def unregister():
+    if _on_depsgraph_update in bpy.app.handlers.depsgraph_update_post:
+        bpy.app.handlers.depsgraph_update_post.remove(_on_depsgraph_update)
     del bpy.types.Scene.sunshaft
     for c in reversed(CLASSES):
         bpy.utils.unregister_class(c)
