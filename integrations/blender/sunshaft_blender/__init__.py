@@ -17,8 +17,10 @@ bl_info = {
 }
 
 import os
+import queue
 import shutil
 import subprocess
+import threading
 
 import bpy
 from bpy.props import (BoolProperty, EnumProperty, FloatProperty, FloatVectorProperty, IntProperty,
@@ -309,6 +311,20 @@ class SUNSHAFT_OT_render(bpy.types.Operator):
         self._done = 0
         self._process = subprocess.Popen([exe, "render", path], cwd=folder(context), stdout=subprocess.PIPE,
                                          stderr=subprocess.PIPE, text=True, bufsize=1)
+        # The renderer's log lines, read on a thread of their own (a read would block Blender
+        # while a frame renders); the modal handler takes them without waiting.
+        self._lines = queue.Queue()
+        self._out, self._err = [], []
+
+        def pump(stream, keep):
+            for line in stream:
+                keep.append(line)
+                self._lines.put(line)
+
+        self._readers = [threading.Thread(target=pump, args=(self._process.stdout, self._out), daemon=True),
+                         threading.Thread(target=pump, args=(self._process.stderr, self._err), daemon=True)]
+        for t in self._readers:
+            t.start()
 
     def execute(self, context):
         try:
@@ -318,8 +334,7 @@ class SUNSHAFT_OT_render(bpy.types.Operator):
             return {"CANCELLED"}
         if bpy.app.background:
             # No event loop without a UI: render to the end.
-            out, err = self._process.communicate()
-            return self._finish(out, err)
+            return self._finish()
         context.window_manager.progress_begin(0, self._frames)
         self._timer = context.window_manager.event_timer_add(0.25, window=context.window)
         context.window_manager.modal_handler_add(self)
@@ -331,22 +346,25 @@ class SUNSHAFT_OT_render(bpy.types.Operator):
             self._process.terminate()
         if event.type != "TIMER" and event.type != "ESC":
             return {"PASS_THROUGH"}
-        if self._process.poll() is None:
-            # One log line per frame on stdout (the renderer's farm log).
-            line = self._process.stdout.readline() if self._process.stdout else ""
+        # One log line per frame on stdout (the renderer's farm log).
+        while not self._lines.empty():
+            line = self._lines.get_nowait()
             if ": rendered in" in line or ": skipped" in line:
                 self._done += 1
                 wm.progress_update(self._done)
                 context.workspace.status_text_set(f"sunshaft: {self._done}/{self._frames} frames")
+        if self._process.poll() is None:
             return {"PASS_THROUGH"}
         wm.event_timer_remove(self._timer)
         wm.progress_end()
         context.workspace.status_text_set(None)
-        out, err = self._process.communicate()
-        return self._finish(out, err)
+        return self._finish()
 
-    def _finish(self, out, err):
-        code = self._process.returncode
+    def _finish(self):
+        code = self._process.wait()
+        for t in self._readers:
+            t.join()
+        out, err = "".join(self._out), "".join(self._err)
         if code == 0:
             self.report({"INFO"}, "sunshaft: " + (out.strip().splitlines() or ["done"])[-1].removeprefix("sunshaft: "))
             return {"FINISHED"}
