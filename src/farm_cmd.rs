@@ -365,6 +365,10 @@ fn status(a: StatusArgs) -> Result<()> {
         }
         shot = Shot::new(desc, ShotOptions { frames, ..Default::default() })?;
     }
+    let (height, tile) = (shot.desc.camera.height, sunshaft::render::TILE);
+    if a.tiles > height.div_ceil(tile) {
+        bail!("--tiles {}: a {height}-row frame has only {} bands of {tile} rows", a.tiles, height.div_ceil(tile));
+    }
     let (mut complete, mut missing, mut partial) = (Vec::new(), Vec::new(), Vec::new());
     let mut details = Vec::new();
     for &frame in shot.frames.as_slice() {
@@ -418,12 +422,13 @@ fn status(a: StatusArgs) -> Result<()> {
     }
     let left: Vec<i64> = missing.iter().chain(&partial).copied().collect();
     if !left.is_empty() {
-        println!(
-            "to render what is left: sunshaft render {} --frames={}{}",
-            a.scene.display(),
-            list(&left),
-            if next { format!(" --set shot.version={}", shot.version) } else { String::new() }
-        );
+        let mut sets: Vec<String> =
+            a.set.iter().filter(|s| !s.trim_start().starts_with("shot.version")).cloned().collect();
+        if next || a.set.iter().any(|s| s.trim_start().starts_with("shot.version")) {
+            sets.push(format!("shot.version={}", shot.version));
+        }
+        let sets: String = sets.iter().map(|s| format!(" --set {}", farm::quote(s))).collect();
+        println!("to render what is left: sunshaft render {} --frames={}{sets}", a.scene.display(), list(&left));
     }
     Ok(())
 }

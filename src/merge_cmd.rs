@@ -27,6 +27,10 @@ pub struct MergeArgs {
     /// With --shot: override a scene key, as the render did (e.g. `--set shot.version=2`).
     #[arg(long = "set", value_name = "KEY=VALUE", requires = "shot")]
     pub set: Vec<String>,
+    /// Merge the bands of a split into N (`NAME.tileIofN.exr`), ignoring those of another
+    /// split left beside them [default: the bands there, which must be of one split].
+    #[arg(long, value_name = "N")]
+    pub tiles: Option<usize>,
     /// No summary.
     #[arg(short, long)]
     pub quiet: bool,
@@ -59,7 +63,7 @@ pub fn run(args: MergeArgs) -> Result<()> {
     };
     for (frame, preview) in &frames {
         crate::render_cmd::check_extension(frame, "exr", "merge")?;
-        let bands = bands_of(frame)?;
+        let bands = bands_of(frame, args.tiles)?;
         let (image, info) = band::merge(&bands)?;
         exr::write_exr(frame, &image).with_context(|| format!("writing {}", frame.display()))?;
         if let Some(p) = preview {
@@ -80,8 +84,9 @@ pub fn run(args: MergeArgs) -> Result<()> {
     Ok(())
 }
 
-/// The band files of `frame`: `STEM.tileIofN.EXT` in its folder, sorted by name.
-fn bands_of(frame: &Path) -> Result<Vec<PathBuf>> {
+/// The band files of `frame`: `STEM.tileIofN.EXT` in its folder (of `tiles` = N only, when
+/// given), sorted by name.
+fn bands_of(frame: &Path, tiles: Option<usize>) -> Result<Vec<PathBuf>> {
     let folder = frame.parent().filter(|f| !f.as_os_str().is_empty()).unwrap_or(Path::new("."));
     let stem = frame.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     let prefix = format!("{stem}.tile");
@@ -93,7 +98,9 @@ fn bands_of(frame: &Path) -> Result<Vec<PathBuf>> {
             name.strip_prefix(&prefix)
                 .and_then(|rest| rest.rsplit_once('.'))
                 .and_then(|(band, _)| band.split_once("of"))
-                .is_some_and(|(i, n)| i.parse::<usize>().is_ok() && n.parse::<usize>().is_ok())
+                .is_some_and(|(i, n)| {
+                    i.parse::<usize>().is_ok() && n.parse::<usize>().is_ok_and(|n| tiles.is_none_or(|t| t == n))
+                })
         })
         .map(|e| e.path())
         .collect();

@@ -157,6 +157,10 @@ pub fn run(args: RenderArgs) -> Result<()> {
             .with_context(|| format!("writing {}", p.display()))?;
         crate::interrupt::after_write(&[exr_name.clone(), p.display().to_string()], &[]);
     }
+    // Every output is written: a signal that came during the last write ends the run now,
+    // with its exit code (not 0), and a later one at once.
+    let written: Vec<String> = std::iter::once(exr_name.clone()).chain(png_name.clone()).collect();
+    crate::interrupt::working(Vec::new(), format!("wrote {} (complete)", written.join(" and ")));
     if !args.quiet {
         for line in describe_scene(&scene) {
             eprintln!("sunshaft: {line}");

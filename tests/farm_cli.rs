@@ -115,6 +115,13 @@ fn slurm_and_pbs_scripts_render_the_shot_as_their_queues_run_them() {
         for name in ["shafts_v001.0002.tile3of3.log", "shafts_v001.0003.merge.log"] {
             assert!(logs.iter().any(|l| l == name), "{queue}: no log {name} in {logs:?}");
         }
+        // Bands of an earlier split into 2 beside those of 3: the merges take the job's own.
+        if queue == "slurm" {
+            std::fs::remove_dir_all(dir.path().join("renders")).ok();
+            sunshaft_in(dir.path(), &["render", "scene.toml", "--frames", "2", "--tile", "1/2", "-q"]).success();
+            run_as_queue(dir.path(), &dir.path().join(file), false);
+            assert_frames_equal(dir.path(), &want);
+        }
         // Whole frames, a task each; a task run again (re-queued) skips its complete frame.
         std::fs::remove_dir_all(dir.path().join("renders")).ok();
         sunshaft_in(dir.path(), &["farm", queue, "scene.toml", "-o", file]).success();
@@ -246,6 +253,8 @@ fn bad_farm_input_is_refused() {
         (&["--tiles", "4"], "only 3 bands"),
         (&["--mem", "8GB"], "--mem `8GB`"),
         (&["--time", "2h"], "--time `2h`"),
+        (&["--time", "99999999999999999:00:00"], "a time limit from one second to a year"),
+        (&["--sunshaft", "/opt/sun\nshaft"], "control character"),
         (&["--frames", "3-1"], "--frames 3-1"),
         (&["--max-array-size", "0"], "--max-array-size 0"),
         (&["--set", "camera.widht=3"], "camera.widht"),

@@ -67,11 +67,17 @@ fn duplicate_triangles(mesh: &Mesh) -> Vec<bool> {
     let mut run = 0;
     while run < order.len() {
         let end = run + order[run..].iter().take_while(|(h, _)| *h == order[run].0).count();
-        // Within one hash, by increasing index: each triangle against the earlier ones.
-        for a in run + 1..end {
-            let ka = key(&mesh.triangles[order[a].1 as usize]);
-            if (run..a).any(|b| key(&mesh.triangles[order[b].1 as usize]) == ka) {
-                duplicate[order[a].1 as usize] = true;
+        // Within one hash, by increasing index: each triangle against the distinct corners
+        // seen before it (so k copies of one triangle cost k comparisons, not k²).
+        if end - run > 1 {
+            let mut distinct: Vec<[[u64; 3]; 3]> = vec![key(&mesh.triangles[order[run].1 as usize])];
+            for &(_, i) in &order[run + 1..end] {
+                let k = key(&mesh.triangles[i as usize]);
+                if distinct.contains(&k) {
+                    duplicate[i as usize] = true;
+                } else {
+                    distinct.push(k);
+                }
             }
         }
         run = end;

@@ -74,6 +74,9 @@ impl Duration {
         };
         let parts: Vec<u64> =
             rest.split(':').map(|p| p.parse::<u64>().map_err(|_| bad())).collect::<std::result::Result<_, _>>()?;
+        // In u128: no digits the parser takes can overflow it (u64 parts), and a huge value
+        // is then refused by the bound below.
+        let (days, parts): (u128, Vec<u128>) = (days.into(), parts.into_iter().map(u128::from).collect());
         let seconds = match (t.contains('-'), parts.as_slice()) {
             (false, [m]) => m * 60,
             (true, [h]) => h * 3600,
@@ -85,7 +88,7 @@ impl Duration {
         if seconds == 0 || seconds > 366 * 86400 {
             return Err(format!("`{text}`: a time limit from one second to a year"));
         }
-        Ok(Duration(seconds))
+        Ok(Duration(seconds as u64))
     }
 
     /// `H:MM:SS` (hours may exceed 24; both Slurm and PBS read it).
@@ -154,6 +157,19 @@ impl Job {
         }
         if self.resources.max_running == Some(0) {
             return Err(Error::Invalid("--max-running 0: no task could run".into()));
+        }
+        for (what, path) in [
+            ("the scene", &self.scene),
+            ("the log folder", &self.logs),
+            ("the working folder", &self.workdir),
+            ("--sunshaft", &self.sunshaft),
+        ] {
+            if path.to_string_lossy().chars().any(char::is_control) {
+                return Err(Error::Invalid(format!(
+                    "{what} {:?}: a path with a control character (a newline?) cannot go into a job script",
+                    path.display().to_string()
+                )));
+            }
         }
         if let Some(p) = &self.resources.partition
             && (p.is_empty() || !p.chars().all(|c| c.is_ascii_alphanumeric() || "_.-@".contains(c)))
@@ -242,7 +258,8 @@ impl Job {
         writeln!(s, "if [ \"$step\" = merge ]; then").unwrap();
         writeln!(
             s,
-            "  exec \"$sunshaft\" merge --shot \"$scene\" \"${{sets[@]}}\" --frames=\"$frame\" >>\"$logs/$name.merge.log\" 2>&1"
+            "  exec \"$sunshaft\" merge --shot \"$scene\" \"${{sets[@]}}\" --frames=\"$frame\" --tiles \"$tiles\" \
+             >>\"$logs/$name.merge.log\" 2>&1"
         )
         .unwrap();
         writeln!(s, "elif [ \"$tiles\" -gt 1 ]; then").unwrap();

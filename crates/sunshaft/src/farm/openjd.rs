@@ -43,7 +43,8 @@ pub fn template(job: &Job, chunk: usize, template_dir: &Path) -> Result<String> 
     if chunk > 1 {
         writeln!(s, "extensions:\n- TASK_CHUNKING").unwrap();
     }
-    writeln!(s, "name: {}", q(&format!("{} frames {{{{Param.Frames}}}}", job.name))).unwrap();
+    // (The frames stay out of the name: OpenJD limits a job's name to 128 characters.)
+    writeln!(s, "name: {}", q(&job.name)).unwrap();
     let what = if job.tiles > 1 {
         format!("each frame in {} bands, then a merge of each frame", job.tiles)
     } else if chunk > 1 {
@@ -112,6 +113,7 @@ pub fn template(job: &Job, chunk: usize, template_dir: &Path) -> Result<String> 
         let mut args = vec!["merge".to_string(), "--shot".to_string(), "{{Param.Shot}}".to_string()];
         args.extend(set_args(job));
         args.push("--frames={{Task.Param.Frame}}".to_string());
+        args.push(format!("--tiles={}", job.tiles));
         action(&mut s, &args);
     }
     Ok(s)

@@ -62,7 +62,8 @@ pub fn script(job: &Job, max_array: usize, script_name: &str) -> Result<String> 
     s.push_str("step=${1:?usage: sbatch --array=… job.sh render|merge OFFSET}\n");
     s.push_str("offset=${2:-0}\n");
     s.push_str("task=$(( offset + ${SLURM_ARRAY_TASK_ID:-0} ))\n");
-    s.push_str(&job.bash_task("${SLURM_CPUS_PER_TASK:-0}"));
+    // Without --cpus-per-task Slurm gives a task one CPU: one thread, not every core of the node.
+    s.push_str(&job.bash_task("${SLURM_CPUS_PER_TASK:-1}"));
     Ok(s)
 }
 
