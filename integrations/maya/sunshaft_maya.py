@@ -54,9 +54,26 @@ def export_shot(ocean, camera, light, folder, asset="shafts", version=None, firs
     shot.width = cmds.getAttr("defaultResolution.width")
     shot.height = cmds.getAttr("defaultResolution.height")
     shot.surface_obj = f"ocean/{asset}.####.obj"
+    keep = cmds.currentTime(q=True)
+    try:
+        _keys(shot, ocean, camera, light, folder, asset, first, last)
+    finally:
+        cmds.currentTime(keep)
+    scene = os.path.join(folder, f"{asset}.toml")
+    tmp = f"{scene}.tmp-{os.getpid()}"
+    with open(tmp, "w", encoding="utf-8") as f:
+        f.write(shot.to_toml())
+    os.replace(tmp, scene)
+    return scene
+
+
+def _keys(shot, ocean, camera, light, folder, asset, first, last):
+    """The camera and sun keys of every frame, and the ocean's OBJ of each."""
     for frame in range(first, last + 1):
         cmds.currentTime(frame)
         position, view, up = _axes(camera)
+        # (Maya's vertical angle of the film back; a film fit other than the render's aspect
+        # is not taken into account.)
         fov = cmds.camera(camera, q=True, verticalFieldOfView=True)
         look_at = tuple(p + v for p, v in zip(position, view))
         shot.camera_keys.append((frame, position, look_at, up, fov))
@@ -69,7 +86,3 @@ def export_shot(ocean, camera, light, folder, asset="shafts", version=None, firs
         path = os.path.join(folder, "ocean", f"{asset}.{frame:04d}.obj")
         cmds.file(path, force=True, exportSelected=True, type="OBJexport",
                   options="groups=0;ptgroups=0;materials=0;smoothing=0;normals=1")
-    scene = os.path.join(folder, f"{asset}.toml")
-    with open(scene, "w", encoding="utf-8") as f:
-        f.write(shot.to_toml())
-    return scene

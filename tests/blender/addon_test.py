@@ -132,6 +132,8 @@ check(bpy.ops.sunshaft.export() == {"FINISHED"}, "export with the mesh again")
 scene.frame_set(2)
 check(bpy.ops.sunshaft.preview() == {"FINISHED"}, "preview finished")
 png = os.path.join(out, "shot", "preview", "preview.0002.png")
+with open(path, "rb") as f:
+    check(len(tomllib.load(f)["camera"]["keys"]) == 3, "the preview left the shot's scene file alone")
 check(os.path.getsize(png) > 0 and bpy.data.images["sunshaft preview"].size[0] == 24, "preview image")
 # Live preview: moving the camera renders the preview again.
 os.remove(png)
@@ -167,6 +169,12 @@ if os.environ.get("SLURM_CONF"):
     check(bpy.ops.sunshaft.submit() == {"FINISHED"}, "submitted to Slurm")
     s.version = 1
     result["submitted"] = True
+
+# An output folder relative to a .blend file that was never saved.
+keep_folder = s.folder
+s.folder = "//sunshaft/"
+reported(bpy.ops.sunshaft.export, ["save the file first"])
+s.folder = keep_folder
 
 # Submit where no Slurm is reachable: the farm command's error, reported.
 path_before = os.environ["PATH"]

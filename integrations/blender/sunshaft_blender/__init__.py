@@ -21,6 +21,7 @@ import queue
 import shutil
 import subprocess
 import threading
+import time
 
 import bpy
 from bpy.props import (BoolProperty, EnumProperty, FloatProperty, FloatVectorProperty, IntProperty,
@@ -71,10 +72,11 @@ def _sun(context):
 
 def folder(context):
     s = context.scene.sunshaft
-    path = bpy.path.abspath(s.folder)
-    if not path:
+    if not s.folder:
         raise SetupError("no output folder: set one in the sunshaft panel")
-    return path
+    if s.folder.startswith("//") and not bpy.data.filepath:
+        raise SetupError(f"the output folder '{s.folder}' is relative to the .blend file: save the file first, or give an absolute folder")
+    return bpy.path.abspath(s.folder)
 
 
 def camera_key(cam, frame, width, height):
@@ -105,9 +107,18 @@ def bpy_vector(v):
     return Vector(v)
 
 
-def export(context, frames=None):
+def export(context, frames=None, name=None, deep=True):
     """Writes the shot's scene file (and the ocean's OBJ sequence) into the output folder;
-    returns the scene file's path. `frames`: (first, last), default the scene's range."""
+    returns the scene file's path. `frames`: (first, last), default the scene's range;
+    `name`: the scene file's name (default `<asset>.toml`); `deep`: whether it writes deep
+    images (when the panel asks for them)."""
+    try:
+        return _export(context, frames, name, deep)
+    except (OSError, ValueError) as e:
+        raise SetupError(f"exporting the shot: {e}") from None
+
+
+def _export(context, frames, name, deep):
     scene = context.scene
     s = scene.sunshaft
     cam, sun = _camera(context), _sun(context)
@@ -124,7 +135,7 @@ def export(context, frames=None):
     shot.asset = s.asset
     shot.version = s.version or None
     shot.preview = True
-    if s.deep:
+    if s.deep and deep:
         shot.deep_output = "renders/{asset}/v{version:03}/{asset}_deep_v{version:03}.{frame:04}.exr"
     shot.width, shot.height, shot.spp = width, height, s.samples
     shot.water = {"ior": s.ior, "phase_g": s.phase_g, "model": s.model, "sigma_a": tuple(s.sigma_a),
@@ -171,7 +182,17 @@ def export(context, frames=None):
     finally:
         scene.frame_set(keep)
         _busy.pop()
-    path = os.path.join(out, f"{s.asset}.toml")
+    path = os.path.join(out, name or f"{s.asset}.toml")
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    # The scene file names its files relative to its own folder: from a subfolder (a
+    # preview's, a submission's) they are one level up, in the output folder.
+    up = os.path.relpath(out, os.path.dirname(path))
+    if up != ".":
+        shot.output = f"{up}/{shot.output}"
+        if shot.deep_output:
+            shot.deep_output = f"{up}/{shot.deep_output}"
+        if shot.surface_obj and not os.path.isabs(shot.surface_obj):
+            shot.surface_obj = f"{up}/{shot.surface_obj}"
     text = shot.to_toml()
     tmp = f"{path}.tmp-{os.getpid()}"
     with open(tmp, "w", encoding="utf-8") as f:
@@ -212,7 +233,9 @@ def render_preview(context):
     s = scene.sunshaft
     exe = binary(context)
     frame = scene.frame_current
-    path = export(context, frames=(frame, frame))
+    # A scene file of its own (a farm's tasks may be reading the shot's), without deep images
+    # (a preview must not replace a delivered deep frame).
+    path = export(context, frames=(frame, frame), name=os.path.join("preview", f"{s.asset}.toml"), deep=False)
     r = scene.render
     w = max(16, int(r.resolution_x * r.resolution_percentage / 100 * s.preview_scale))
     h = max(16, int(r.resolution_y * r.resolution_percentage / 100 * s.preview_scale))
@@ -252,9 +275,11 @@ class SUNSHAFT_OT_preview(bpy.types.Operator):
 
 
 # Live preview: the camera's and the sun's matrices when the preview was last rendered, per
-# scene; a change re-renders it (after a short pause, so that a drag renders once).
+# scene; a change re-renders it once nothing has moved for 0.3 s (a drag renders when it
+# stops). The preview renders in Blender's thread: it is small (a quarter of the size).
 _last_pose = {}
 _pending = set()
+_last_change = {}
 # Set while the add-on itself changes frames (an export steps through the range): those
 # updates are not the artist moving anything.
 _busy = []
@@ -269,6 +294,9 @@ def _pose(context):
 
 
 def _live_preview(scene_name):
+    quiet = time.monotonic() - _last_change.get(scene_name, 0.0)
+    if not bpy.app.background and quiet < 0.3:
+        return 0.3 - quiet  # still moving: look again then
     _pending.discard(scene_name)
     try:
         render_preview(bpy.context)
@@ -288,6 +316,7 @@ def _on_depsgraph_update(scene, _depsgraph):
     if pose is None or _last_pose.get(scene.name) == pose:
         return
     _last_pose[scene.name] = pose
+    _last_change[scene.name] = time.monotonic()
     if bpy.app.background:
         _live_preview(scene.name)
     elif scene.name not in _pending:
@@ -369,7 +398,8 @@ class SUNSHAFT_OT_render(bpy.types.Operator):
             self.report({"INFO"}, "sunshaft: " + (out.strip().splitlines() or ["done"])[-1].removeprefix("sunshaft: "))
             return {"FINISHED"}
         if code in (130, 143):
-            self.report({"WARNING"}, "sunshaft: render cancelled; the frames written are kept (Render resumes)")
+            again = err.strip().splitlines()[-1].removeprefix("sunshaft: interrupted: ") if err.strip() else ""
+            self.report({"WARNING"}, f"sunshaft: render cancelled; the frames written are kept ({again})")
             return {"CANCELLED"}
         lines = [l for l in err.splitlines() if "error" in l] or err.splitlines()[-1:] or [f"exit {code}"]
         self.report({"ERROR"}, lines[0])
@@ -386,8 +416,11 @@ class SUNSHAFT_OT_submit(bpy.types.Operator):
         s = context.scene.sunshaft
         try:
             exe = binary(context)
-            path = export(context)
-            job = os.path.join(folder(context), f"{s.asset}.slurm.sh")
+            # A scene file per submission: its tasks read it while they run, whatever the
+            # panel does next.
+            stamp = time.strftime("%Y%m%d-%H%M%S")
+            path = export(context, name=os.path.join("farm", f"{s.asset}_{stamp}.toml"))
+            job = os.path.join(folder(context), "farm", f"{s.asset}_{stamp}.slurm.sh")
             out = run([exe, "farm", "slurm", path, "-o", job, "--submit", "--tiles", str(s.tiles)], cwd=folder(context))
         except SetupError as e:
             self.report({"ERROR"}, str(e))
