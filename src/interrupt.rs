@@ -106,7 +106,11 @@ pub fn working(bars: Vec<ProgressBar>, kept: String) {
 
 /// From now on the run writes its outputs: an interrupt waits for [`after_write`].
 pub fn begin_writing() {
-    *lock() = Some(Phase::Writing { interrupted: false });
+    let mut phase = lock();
+    // Already writing (a deep file was just completed): keep a signal that came meanwhile.
+    if !matches!(phase.as_ref(), Some(Phase::Writing { .. })) {
+        *phase = Some(Phase::Writing { interrupted: false });
+    }
 }
 
 /// After writing one output: if an interrupt came, stops the run, naming the files

@@ -135,8 +135,14 @@ pub fn run(args: RenderArgs) -> Result<()> {
         Some(d) => {
             crate::interrupt::remove_on_interrupt(d.clone());
             let pool = sunshaft::render::thread_pool(threads)?;
-            let (image, stats, _) = sunshaft::render::deep::render_deep_file(&pool, &scene, d, &progress)
-                .with_context(|| format!("writing {}", d.display()))?;
+            let (image, stats, _) = sunshaft::render::deep::render_deep_file_then(
+                &pool,
+                &scene,
+                d,
+                &progress,
+                crate::interrupt::begin_writing,
+            )
+            .with_context(|| format!("writing {}", d.display()))?;
             (image, Some((d.clone(), stats)))
         }
         None => (sunshaft::render::render(&scene, threads, &progress)?, None),

@@ -14,7 +14,7 @@ use std::path::Path;
 use std::time::Instant;
 use sunshaft::output::band;
 use sunshaft::output::{Image, exr, png};
-use sunshaft::render::deep::render_deep_file;
+use sunshaft::render::deep::render_deep_file_then;
 use sunshaft::render::{band_rows, render_rows_in, thread_pool};
 use sunshaft::scene::{Scene, reach};
 use sunshaft::shot::Shot;
@@ -106,7 +106,8 @@ pub fn run(args: &RenderArgs, shot: &Shot, tile: Option<(usize, usize)>, start: 
                 }
                 crate::interrupt::remove_on_interrupt(d.clone());
                 let (image, stats, _) =
-                    render_deep_file(&pool, &scene, d, &progress).map_err(|e| frame_error(frame, e))?;
+                    render_deep_file_then(&pool, &scene, d, &progress, crate::interrupt::begin_writing)
+                        .map_err(|e| frame_error(frame, e))?;
                 (image, Some(stats))
             }
             None => {

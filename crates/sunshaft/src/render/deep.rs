@@ -220,6 +220,19 @@ pub fn render_deep_file(
     path: &std::path::Path,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<(Image, crate::output::deep::DeepStats, RayTotals)> {
+    render_deep_file_then(pool, scene, path, progress, || {})
+}
+
+/// [`render_deep_file`], calling `before_commit` once the last band is written and before the
+/// file is completed and renamed onto `path` (a command line marks there that it is writing,
+/// so that an interrupt waits for the rename).
+pub fn render_deep_file_then(
+    pool: &rayon::ThreadPool,
+    scene: &Scene,
+    path: &std::path::Path,
+    progress: &(dyn Fn(usize, usize) + Sync),
+    before_commit: impl FnOnce(),
+) -> Result<(Image, crate::output::deep::DeepStats, RayTotals)> {
     let settings = &scene.desc.deep;
     let (w, h) = (scene.camera.width, scene.camera.height);
     let mut writer = crate::output::deep::DeepWriter::create(path, w, h, settings.half, settings.compression)?;
@@ -243,6 +256,7 @@ pub fn render_deep_file(
         }
         progress(rows.end * w, w * h);
     }
+    before_commit();
     Ok((image, writer.finish()?, totals))
 }
 
