@@ -34,17 +34,25 @@ enum Queue {
     Status(StatusArgs),
 }
 
-/// What every job needs: the shot and how to split it.
+/// Which shot: its scene file, frames and overrides.
 #[derive(clap::Args, Debug)]
-struct ShotArgs {
+struct Selection {
     /// The shot's scene file (with a [shot] table).
     scene: PathBuf,
     /// The frames (replaces shot.frames), e.g. `1-240`, `1-240x2`, `1,5,10-20`.
     #[arg(long, value_name = "RANGE")]
     frames: Option<String>,
-    /// Override a scene key in every task, e.g. `--set camera.width=1920` (repeatable).
+    /// Override a scene key, e.g. `--set camera.width=1920` (repeatable); a job's tasks all
+    /// get it, and `farm status` needs the job's own (e.g. `--set shot.version=3`).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
+}
+
+/// What every job needs: the shot and how to split it.
+#[derive(clap::Args, Debug)]
+struct ShotArgs {
+    #[command(flatten)]
+    shot: Selection,
     /// Render each frame in N horizontal bands (N tasks a frame, `render --tile I/N`), then
     /// merge each frame in a task of its own.
     #[arg(long, default_value_t = 1, value_name = "N")]
@@ -103,14 +111,8 @@ struct OpenJdArgs {
 
 #[derive(clap::Args, Debug)]
 struct StatusArgs {
-    /// The shot's scene file.
-    scene: PathBuf,
-    /// The frames (replaces shot.frames).
-    #[arg(long, value_name = "RANGE")]
-    frames: Option<String>,
-    /// Override a scene key, as the job's tasks did (e.g. `--set shot.version=3`).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    set: Vec<String>,
+    #[command(flatten)]
+    shot: Selection,
     /// The frames were rendered in N bands: report the bands of unfinished frames.
     #[arg(long, default_value_t = 1, value_name = "N")]
     tiles: usize,
@@ -136,28 +138,25 @@ fn plan(args: &ShotArgs, job_file: &Path, resources: Resources) -> Result<(Shot,
     if args.tiles == 0 {
         bail!("--tiles 0: a frame is at least one band (1 = whole frames)");
     }
-    let frames = parse_frames(args.frames.as_deref())?;
-    let desc = file::load_scene(&args.scene, &args.set)?;
+    let Selection { scene, frames, set } = &args.shot;
+    let frames = parse_frames(frames.as_deref())?;
+    let desc = file::load_scene(scene, set)?;
     if desc.shot.is_none() {
         bail!(
             "{}: no [shot] table: a farm job renders a shot's frames and names them by its output pattern \
              (add [shot] with frames and output; `sunshaft scene --example` shows one)",
-            args.scene.display()
+            scene.display()
         );
     }
     let shot = Shot::new(desc, ShotOptions { frames, ..Default::default() })?;
-    let height = shot.desc.camera.height;
-    let bands = height.div_ceil(sunshaft::render::TILE);
-    if args.tiles > bands {
-        bail!("--tiles {}: a {height}-row frame has only {bands} bands of {} rows", args.tiles, sunshaft::render::TILE);
-    }
+    check_bands(&shot, args.tiles)?;
     if args.tiles > 1 && shot.deep_output(shot.frames.as_slice()[0]).is_some() {
         bail!("--tiles: deep images are not rendered in bands yet; give the deep shot whole frames (--tiles 1)");
     }
     let absolute = |p: &Path, what: &str| -> Result<PathBuf> {
         std::path::absolute(p).with_context(|| format!("{what} {}", p.display()))
     };
-    let scene = std::fs::canonicalize(&args.scene).with_context(|| format!("reading {}", args.scene.display()))?;
+    let scene = std::fs::canonicalize(scene).with_context(|| format!("reading {}", scene.display()))?;
     let sunshaft = match &args.sunshaft {
         Some(p) => p.clone(),
         None => std::env::current_exe().context("finding this sunshaft executable")?,
@@ -167,9 +166,7 @@ fn plan(args: &ShotArgs, job_file: &Path, resources: Resources) -> Result<(Shot,
     let workdir = absolute(Path::new("."), "the working folder")?;
     // Every task writes the same version, the one resolved now ("next" would be a new
     // version per task).
-    let mut sets = args.set.clone();
-    sets.retain(|s| !s.trim_start().starts_with("shot.version"));
-    sets.push(format!("shot.version={}", shot.version));
+    let sets = pin_version(set, shot.version);
     let name: String = format!("{}_v{:03}", shot.asset, shot.version)
         .chars()
         .map(|c| if c.is_ascii_alphanumeric() || "_.-".contains(c) { c } else { '_' })
@@ -178,6 +175,26 @@ fn plan(args: &ShotArgs, job_file: &Path, resources: Resources) -> Result<(Shot,
         Job { name, scene, sunshaft, sets, frames: shot.frames.clone(), tiles: args.tiles, resources, logs, workdir };
     job.validate()?;
     Ok((shot, job))
+}
+
+/// `sets` with `shot.version=VERSION` instead of any version they give.
+fn pin_version(sets: &[String], version: u32) -> Vec<String> {
+    let mut sets: Vec<String> = sets.iter().filter(|s| !is_version(s)).cloned().collect();
+    sets.push(format!("shot.version={version}"));
+    sets
+}
+
+fn is_version(set: &str) -> bool {
+    set.trim_start().starts_with("shot.version")
+}
+
+/// `tiles` bands fit the shot's frames (whole tiles of rows each).
+fn check_bands(shot: &Shot, tiles: usize) -> Result<()> {
+    let (height, tile) = (shot.desc.camera.height, sunshaft::render::TILE);
+    if tiles > height.div_ceil(tile) {
+        bail!("--tiles {tiles}: a {height}-row frame has only {} bands of {tile} rows", height.div_ceil(tile));
+    }
+    Ok(())
 }
 
 fn parse_frames(text: Option<&str>) -> Result<Option<Frames>> {
@@ -351,10 +368,11 @@ fn status(a: StatusArgs) -> Result<()> {
     if a.tiles == 0 {
         bail!("--tiles 0: a frame is at least one band (1 = whole frames)");
     }
-    let frames = parse_frames(a.frames.as_deref())?;
-    let mut desc = file::load_scene(&a.scene, &a.set)?;
+    let Selection { scene, frames, set } = &a.shot;
+    let frames = parse_frames(frames.as_deref())?;
+    let mut desc = file::load_scene(scene, set)?;
     let Some(shot_desc) = &mut desc.shot else {
-        bail!("{}: no [shot] table: a still has no frames to report", a.scene.display());
+        bail!("{}: no [shot] table: a still has no frames to report", scene.display());
     };
     let next = shot_desc.version == Version::Next;
     let mut shot = Shot::new(desc.clone(), ShotOptions { frames: frames.clone(), ..Default::default() })?;
@@ -365,10 +383,7 @@ fn status(a: StatusArgs) -> Result<()> {
         }
         shot = Shot::new(desc, ShotOptions { frames, ..Default::default() })?;
     }
-    let (height, tile) = (shot.desc.camera.height, sunshaft::render::TILE);
-    if a.tiles > height.div_ceil(tile) {
-        bail!("--tiles {}: a {height}-row frame has only {} bands of {tile} rows", a.tiles, height.div_ceil(tile));
-    }
+    check_bands(&shot, a.tiles)?;
     let (mut complete, mut missing, mut partial) = (Vec::new(), Vec::new(), Vec::new());
     let mut details = Vec::new();
     for &frame in shot.frames.as_slice() {
@@ -422,13 +437,10 @@ fn status(a: StatusArgs) -> Result<()> {
     }
     let left: Vec<i64> = missing.iter().chain(&partial).copied().collect();
     if !left.is_empty() {
-        let mut sets: Vec<String> =
-            a.set.iter().filter(|s| !s.trim_start().starts_with("shot.version")).cloned().collect();
-        if next || a.set.iter().any(|s| s.trim_start().starts_with("shot.version")) {
-            sets.push(format!("shot.version={}", shot.version));
-        }
+        // The version the frames were looked for in, where it was resolved or given.
+        let sets = if next || set.iter().any(|s| is_version(s)) { pin_version(set, shot.version) } else { set.clone() };
         let sets: String = sets.iter().map(|s| format!(" --set {}", farm::quote(s))).collect();
-        println!("to render what is left: sunshaft render {} --frames={}{sets}", a.scene.display(), list(&left));
+        println!("to render what is left: sunshaft render {} --frames={}{sets}", scene.display(), list(&left));
     }
     Ok(())
 }

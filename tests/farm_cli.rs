@@ -8,33 +8,13 @@
 mod common;
 
 use common::*;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
-
-/// A 3-frame shot, 32×40 (three 16-row bands), the camera moving.
-const SHOT: &str = "[shot]\nframes = \"1-3\"\nasset = \"shafts\"\nversion = 1\npreview = true\n\
-    [camera]\nwidth = 32\nheight = 40\nlook_at = [0, -1, -5]\n\
-    [[camera.keys]]\nframe = 1\nposition = [0, -3, 0]\n\
-    [[camera.keys]]\nframe = 3\nposition = [1, -2.5, -1]\n\
-    [surface.waves]\nresolution = 24\nsize = 20\n";
-
-fn frame_path(dir: &Path, frame: i64) -> PathBuf {
-    dir.join(format!("renders/shafts/v001/shafts_v001.{frame:04}.exr"))
-}
 
 /// The shot rendered here, into `ref/`: the frames every farm must give, bit for bit.
 fn reference(dir: &Path) -> Vec<Exr> {
     sunshaft_in(dir, &["render", "scene.toml", "-o", "ref/f.{frame:04}.exr", "-q"]).success();
     (1..=3).map(|f| read_exr(&dir.join(format!("ref/f.{f:04}.exr")))).collect()
-}
-
-fn assert_frames_equal(dir: &Path, want: &[Exr]) {
-    for (i, w) in want.iter().enumerate() {
-        let got = check_exr(&frame_path(dir, i as i64 + 1), 32, 40);
-        let same = got.pixels.iter().zip(&w.pixels).all(|(a, b)| a.map(f32::to_bits) == b.map(f32::to_bits));
-        assert!(same, "frame {} differs from the local render", i + 1);
-        check_png(&frame_path(dir, i as i64 + 1).with_extension("png"), 32, 40);
-    }
 }
 
 /// The submissions a script's comment lists: (step, offset, count) per array, in order.
@@ -91,7 +71,7 @@ fn run_as_queue(dir: &Path, script: &Path, pbs: bool) {
 #[test]
 fn slurm_and_pbs_scripts_render_the_shot_as_their_queues_run_them() {
     let dir = tempdir();
-    write_scene(dir.path(), SHOT, None);
+    write_scene(dir.path(), BANDED_SHOT, None);
     let want = reference(dir.path());
     for (queue, file) in [("slurm", "job.sh"), ("pbs", "job.pbs")] {
         std::fs::remove_dir_all(dir.path().join("renders")).ok();
@@ -109,7 +89,7 @@ fn slurm_and_pbs_scripts_render_the_shot_as_their_queues_run_them() {
             "{text}"
         );
         run_as_queue(dir.path(), &dir.path().join(file), queue == "pbs");
-        assert_frames_equal(dir.path(), &want);
+        assert_banded_frames(dir.path(), &want, queue);
         // Logs by frame and band.
         let logs = names_in(&dir.path().join("logs"));
         for name in ["shafts_v001.0002.tile3of3.log", "shafts_v001.0003.merge.log"] {
@@ -120,13 +100,13 @@ fn slurm_and_pbs_scripts_render_the_shot_as_their_queues_run_them() {
             std::fs::remove_dir_all(dir.path().join("renders")).ok();
             sunshaft_in(dir.path(), &["render", "scene.toml", "--frames", "2", "--tile", "1/2", "-q"]).success();
             run_as_queue(dir.path(), &dir.path().join(file), false);
-            assert_frames_equal(dir.path(), &want);
+            assert_banded_frames(dir.path(), &want, queue);
         }
         // Whole frames, a task each; a task run again (re-queued) skips its complete frame.
         std::fs::remove_dir_all(dir.path().join("renders")).ok();
         sunshaft_in(dir.path(), &["farm", queue, "scene.toml", "-o", file]).success();
         run_as_queue(dir.path(), &dir.path().join(file), queue == "pbs");
-        assert_frames_equal(dir.path(), &want);
+        assert_banded_frames(dir.path(), &want, queue);
         run_as_queue(dir.path(), &dir.path().join(file), queue == "pbs");
         let log = std::fs::read_to_string(dir.path().join("logs/shafts_v001.0002.log")).unwrap();
         assert!(log.contains("frame 2: skipped"), "{log}");
@@ -137,7 +117,7 @@ fn slurm_and_pbs_scripts_render_the_shot_as_their_queues_run_them() {
 #[test]
 fn the_pbs_script_is_the_expected_one() {
     let dir = tempdir();
-    write_scene(dir.path(), SHOT, None);
+    write_scene(dir.path(), BANDED_SHOT, None);
     let run = sunshaft_in(
         dir.path(),
         &[
@@ -180,7 +160,7 @@ fn openjd_checks_and_runs_the_template() {
         return;
     }
     let dir = tempdir();
-    write_scene(dir.path(), SHOT, None);
+    write_scene(dir.path(), BANDED_SHOT, None);
     let want = reference(dir.path());
     for tiles in ["2", "1"] {
         std::fs::remove_dir_all(dir.path().join("renders")).ok();
@@ -190,7 +170,7 @@ fn openjd_checks_and_runs_the_template() {
         let run = Command::new("openjd").args(["run", "job.yaml"]).current_dir(dir.path()).output().unwrap();
         let log = format!("{}{}", String::from_utf8_lossy(&run.stdout), String::from_utf8_lossy(&run.stderr));
         assert!(run.status.success(), "openjd run (tiles {tiles}):\n{log}");
-        assert_frames_equal(dir.path(), &want);
+        assert_banded_frames(dir.path(), &want, &format!("openjd, tiles {tiles}"));
     }
     // Chunks of two frames (TASK_CHUNKING): frames 1-2 and 3 in two tasks.
     std::fs::remove_dir_all(dir.path().join("renders")).ok();
@@ -199,7 +179,7 @@ fn openjd_checks_and_runs_the_template() {
     let log = String::from_utf8_lossy(&run.stdout).into_owned();
     assert!(run.status.success(), "openjd run (chunks):\n{log}");
     assert!(log.contains("2 frames (1-2)") && log.contains("1 frame (3)"), "{log}");
-    assert_frames_equal(dir.path(), &want);
+    assert_banded_frames(dir.path(), &want, "openjd, chunks");
     // A failing task fails the run.
     std::fs::remove_dir_all(dir.path().join("renders")).ok();
     let run = Command::new("openjd")
@@ -213,15 +193,15 @@ fn openjd_checks_and_runs_the_template() {
 #[test]
 fn farm_status_reports_missing_and_truncated_frames() {
     let dir = tempdir();
-    write_scene(dir.path(), &SHOT.replace("1-3", "1-5"), None);
+    write_scene(dir.path(), &BANDED_SHOT.replace("1-3", "1-5"), None);
     sunshaft_in(dir.path(), &["render", "scene.toml", "-q"]).success();
     let all = sunshaft_in(dir.path(), &["farm", "status", "scene.toml"]).success();
     assert!(all.stdout.contains("5 complete, 0 missing, 0 partial"), "{}", all.describe());
     // Frame 2 missing, frame 4's EXR cut short (as a kill during a copy would leave it).
-    std::fs::remove_file(frame_path(dir.path(), 2)).unwrap();
-    std::fs::remove_file(frame_path(dir.path(), 2).with_extension("png")).unwrap();
-    let exr = std::fs::read(frame_path(dir.path(), 4)).unwrap();
-    std::fs::write(frame_path(dir.path(), 4), &exr[..exr.len() / 2]).unwrap();
+    std::fs::remove_file(banded_frame(dir.path(), 2)).unwrap();
+    std::fs::remove_file(banded_frame(dir.path(), 2).with_extension("png")).unwrap();
+    let exr = std::fs::read(banded_frame(dir.path(), 4)).unwrap();
+    std::fs::write(banded_frame(dir.path(), 4), &exr[..exr.len() / 2]).unwrap();
     let run = sunshaft_in(dir.path(), &["farm", "status", "scene.toml"]).success();
     let lines: Vec<&str> = run.stdout.lines().collect();
     assert!(lines[0].ends_with("3 complete, 1 missing, 1 partial"), "{}", run.describe());
@@ -243,11 +223,11 @@ fn farm_status_reports_missing_and_truncated_frames() {
 #[test]
 fn bad_farm_input_is_refused() {
     let dir = tempdir();
-    write_scene(dir.path(), &SHOT[SHOT.find("[camera]").unwrap()..], None);
+    write_scene(dir.path(), &BANDED_SHOT[BANDED_SHOT.find("[camera]").unwrap()..], None);
     sunshaft_in(dir.path(), &["farm", "slurm", "scene.toml", "-o", "job.sh"])
         .failure(&["scene.toml", "no [shot] table"]);
     sunshaft_in(dir.path(), &["farm", "status", "scene.toml"]).failure(&["no [shot] table"]);
-    write_scene(dir.path(), SHOT, None);
+    write_scene(dir.path(), BANDED_SHOT, None);
     for (extra, error) in [
         (&["--tiles", "0"][..], "--tiles 0"),
         (&["--tiles", "4"], "only 3 bands"),

@@ -13,25 +13,6 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
 
-/// A 3-frame shot, 32×40 (three 16-row bands).
-const SHOT: &str = "[shot]\nframes = \"1-3\"\nasset = \"shafts\"\nversion = 1\n\
-    [camera]\nwidth = 32\nheight = 40\nlook_at = [0, -1, -5]\n\
-    [[camera.keys]]\nframe = 1\nposition = [0, -3, 0]\n\
-    [[camera.keys]]\nframe = 3\nposition = [1, -2.5, -1]\n\
-    [surface.waves]\nresolution = 24\nsize = 20\n";
-
-fn frame_path(dir: &Path, frame: i64) -> PathBuf {
-    dir.join(format!("renders/shafts/v001/shafts_v001.{frame:04}.exr"))
-}
-
-fn assert_frames_equal(dir: &Path, want: &[Exr], what: &str) {
-    for (i, w) in want.iter().enumerate() {
-        let got = check_exr(&frame_path(dir, i as i64 + 1), 32, 40);
-        let same = got.pixels.iter().zip(&w.pixels).all(|(a, b)| a.map(f32::to_bits) == b.map(f32::to_bits));
-        assert!(same, "{what}: frame {} differs from the local render", i + 1);
-    }
-}
-
 /// A stand-in for the path to sunshaft on the farm's machines that waits `seconds` first,
 /// so that a task is still running when the test kills it.
 fn slow_sunshaft(dir: &Path, seconds: f64) -> PathBuf {
@@ -48,7 +29,7 @@ fn a_tiled_shot_on_a_real_slurm_comes_back_right() {
     let Some(cluster) = Cluster::up() else { return };
     let start = Instant::now();
     let dir = tempdir();
-    write_scene(dir.path(), SHOT, None);
+    write_scene(dir.path(), BANDED_SHOT, None);
     sunshaft_in(dir.path(), &["render", "scene.toml", "-o", "ref/f.{frame:04}.exr", "-q"]).success();
     let want: Vec<Exr> = (1..=3).map(|f| read_exr(&dir.path().join(format!("ref/f.{f:04}.exr")))).collect();
 
@@ -57,7 +38,7 @@ fn a_tiled_shot_on_a_real_slurm_comes_back_right() {
     assert_eq!(ids.len(), 2, "a render array and a merge array: {ids:?}");
     cluster.wait_done(&ids);
     assert_eq!(cluster.state(&ids[1]), "COMPLETED", "the merge array");
-    assert_frames_equal(dir.path(), &want, "submitted");
+    assert_banded_frames(dir.path(), &want, "submitted");
     let logs = names_in(&dir.path().join("logs"));
     assert!(logs.iter().any(|l| l == "shafts_v001.0003.tile2of2.log"), "{logs:?}");
     eprintln!("real Slurm: 6 band tasks and 3 merges in {:.1} s", start.elapsed().as_secs_f64());
@@ -77,7 +58,7 @@ fn a_tiled_shot_on_a_real_slurm_comes_back_right() {
     assert!(out.status.success(), "requeue {task}: {}", String::from_utf8_lossy(&out.stderr));
     cluster.wait_done(&ids);
     assert_eq!(cluster.state(&ids[1]), "COMPLETED", "the merges after a re-queued task");
-    assert_frames_equal(dir.path(), &want, "re-queued");
+    assert_banded_frames(dir.path(), &want, "re-queued");
 
     // A band task cancelled: Slurm cancels the merges waiting for it (afterok,
     // --kill-on-invalid-dep); the same job submitted again renders only what is missing.
@@ -94,7 +75,7 @@ fn a_tiled_shot_on_a_real_slurm_comes_back_right() {
     let again = cluster.submit(dir.path(), &["--tiles", "2"]);
     cluster.wait_done(&again);
     assert_eq!(cluster.state(&again[1]), "COMPLETED", "the merges of the job submitted again");
-    assert_frames_equal(dir.path(), &want, "submitted again");
+    assert_banded_frames(dir.path(), &want, "submitted again");
     let log = std::fs::read_to_string(dir.path().join("logs/shafts_v001.0001.tile1of2.log")).unwrap();
     assert!(log.contains("frame 1: skipped"), "the second submission rendered a complete band again:\n{log}");
     eprintln!("real Slurm test: {:.1} s in all", start.elapsed().as_secs_f64());

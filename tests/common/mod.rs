@@ -285,3 +285,26 @@ pub fn have(program: &str, args: &[&str], what: &str) -> bool {
     }
     ok
 }
+
+/// The farm tests' shot: 3 frames at 32×40 (three 16-row bands), the camera moving, a PNG
+/// preview beside each frame.
+pub const BANDED_SHOT: &str = "[shot]\nframes = \"1-3\"\nasset = \"shafts\"\nversion = 1\npreview = true\n\
+    [camera]\nwidth = 32\nheight = 40\nlook_at = [0, -1, -5]\n\
+    [[camera.keys]]\nframe = 1\nposition = [0, -3, 0]\n\
+    [[camera.keys]]\nframe = 3\nposition = [1, -2.5, -1]\n\
+    [surface.waves]\nresolution = 24\nsize = 20\n";
+
+/// Frame `frame` of [`BANDED_SHOT`] in `dir`.
+pub fn banded_frame(dir: &Path, frame: i64) -> PathBuf {
+    dir.join(format!("renders/shafts/v001/shafts_v001.{frame:04}.exr"))
+}
+
+/// Frames 1.. of [`BANDED_SHOT`] in `dir` are `want`, bit for bit, each with its preview.
+pub fn assert_banded_frames(dir: &Path, want: &[Exr], what: &str) {
+    for (i, w) in want.iter().enumerate() {
+        let got = check_exr(&banded_frame(dir, i as i64 + 1), 32, 40);
+        let same = got.pixels.iter().zip(&w.pixels).all(|(a, b)| a.map(f32::to_bits) == b.map(f32::to_bits));
+        assert!(same, "{what}: frame {} differs from the local render", i + 1);
+        check_png(&banded_frame(dir, i as i64 + 1).with_extension("png"), 32, 40);
+    }
+}

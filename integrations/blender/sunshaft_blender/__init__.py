@@ -210,6 +210,18 @@ def run(args, cwd):
     return done.stdout
 
 
+def reporting(operator, work):
+    """An operator's result: `work()` returns the message to report; a SetupError becomes an
+    error report (a message in Blender's UI, never a traceback)."""
+    try:
+        message = work()
+    except SetupError as e:
+        operator.report({"ERROR"}, str(e))
+        return {"CANCELLED"}
+    operator.report({"INFO"}, message)
+    return {"FINISHED"}
+
+
 class SUNSHAFT_OT_export(bpy.types.Operator):
     """Write the shot's scene file and the ocean's OBJ sequence into the output folder"""
 
@@ -217,13 +229,7 @@ class SUNSHAFT_OT_export(bpy.types.Operator):
     bl_label = "Export Shot"
 
     def execute(self, context):
-        try:
-            path = export(context)
-        except SetupError as e:
-            self.report({"ERROR"}, str(e))
-            return {"CANCELLED"}
-        self.report({"INFO"}, f"sunshaft: wrote {path}")
-        return {"FINISHED"}
+        return reporting(self, lambda: f"sunshaft: wrote {export(context)}")
 
 
 def render_preview(context):
@@ -265,13 +271,7 @@ class SUNSHAFT_OT_preview(bpy.types.Operator):
     bl_label = "Preview"
 
     def execute(self, context):
-        try:
-            message = render_preview(context)
-        except SetupError as e:
-            self.report({"ERROR"}, str(e))
-            return {"CANCELLED"}
-        self.report({"INFO"}, message)
-        return {"FINISHED"}
+        return reporting(self, lambda: render_preview(context))
 
 
 # Live preview: the camera's and the sun's matrices when the preview was last rendered, per
@@ -413,21 +413,20 @@ class SUNSHAFT_OT_submit(bpy.types.Operator):
     bl_label = "Submit to Slurm"
 
     def execute(self, context):
-        s = context.scene.sunshaft
-        try:
-            exe = binary(context)
-            # A scene file per submission: its tasks read it while they run, whatever the
-            # panel does next.
-            stamp = time.strftime("%Y%m%d-%H%M%S")
-            path = export(context, name=os.path.join("farm", f"{s.asset}_{stamp}.toml"))
-            job = os.path.join(folder(context), "farm", f"{s.asset}_{stamp}.slurm.sh")
-            out = run([exe, "farm", "slurm", path, "-o", job, "--submit", "--tiles", str(s.tiles)], cwd=folder(context))
-        except SetupError as e:
-            self.report({"ERROR"}, str(e))
-            return {"CANCELLED"}
-        ids = [l.split()[2].rstrip(":") for l in out.splitlines() if l.startswith("slurm job ")]
-        self.report({"INFO"}, f"sunshaft: submitted Slurm job(s) {', '.join(ids)}")
-        return {"FINISHED"}
+        return reporting(self, lambda: submit(context))
+
+
+def submit(context):
+    """Writes a scene file for this submission (its tasks read it while they run, whatever the
+    panel does next) and submits it; returns what to report."""
+    s = context.scene.sunshaft
+    exe = binary(context)
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    path = export(context, name=os.path.join("farm", f"{s.asset}_{stamp}.toml"))
+    job = os.path.join(folder(context), "farm", f"{s.asset}_{stamp}.slurm.sh")
+    out = run([exe, "farm", "slurm", path, "-o", job, "--submit", "--tiles", str(s.tiles)], cwd=folder(context))
+    ids = [l.split()[2].rstrip(":") for l in out.splitlines() if l.startswith("slurm job ")]
+    return f"sunshaft: submitted Slurm job(s) {', '.join(ids)}"
 
 
 def _is_camera(_, obj):

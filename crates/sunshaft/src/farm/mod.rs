@@ -302,6 +302,34 @@ impl Job {
         writeln!(s, "# Logs: {}/<shot>.<frame>[.tileIofN|.merge].log", self.logs.display()).unwrap();
         s
     }
+
+    /// The comment that lists a script's submissions, in order, as shell lines that keep each
+    /// array's job id in a variable (`render0=$(sbatch …)`) for the merges' dependencies.
+    /// `args(array, deps)`: the submit command's arguments, `deps` the render arrays' ids.
+    fn submissions(
+        &self,
+        queue: &str,
+        tool: &str,
+        undo: &str,
+        max_array: usize,
+        args: impl Fn(&Array, &[String]) -> Vec<String>,
+    ) -> String {
+        let mut s = format!(
+            "#\n# Submit (`sunshaft farm {queue} --submit` runs these, and {undo} what it submitted if one fails):\n"
+        );
+        let mut renders = Vec::new();
+        for (i, a) in self.arrays(max_array).iter().enumerate() {
+            let var = format!("{}{}", a.step.name(), i);
+            let deps: &[String] = if a.step == Step::Merge { &renders } else { &[] };
+            let shown: Vec<String> = args(a, deps).iter().map(|a| shown(a)).collect();
+            writeln!(s, "#   {var}=$({tool} {})", shown.join(" ")).unwrap();
+            if a.step == Step::Render {
+                renders.push(format!("${var}"));
+            }
+        }
+        s.push_str("#\n");
+        s
+    }
 }
 
 /// `text` quoted for bash (single quotes; a quote inside as '\'').

@@ -6,7 +6,7 @@
 //!
 //! No PBS server runs here: the script is checked as text (tests/farm_cli.rs).
 
-use super::{Array, Job, Step, quote};
+use super::{Array, Job, quote};
 use crate::Result;
 use std::fmt::Write as _;
 
@@ -17,19 +17,7 @@ pub const DEFAULT_MAX_ARRAY_SIZE: usize = 10000;
 pub fn script(job: &Job, max_array: usize, script_name: &str) -> Result<String> {
     let mut s = String::from("#!/bin/bash\n");
     s.push_str(&job.header("PBS"));
-    writeln!(s, "#\n# Submit (`sunshaft farm pbs --submit` runs these, and deletes what it submitted if one fails):")
-        .unwrap();
-    let mut renders = Vec::new();
-    for (i, a) in job.arrays(max_array).iter().enumerate() {
-        let var = format!("{}{}", a.step.name(), i);
-        let deps: Vec<String> = if a.step == Step::Merge { renders.clone() } else { Vec::new() };
-        let shown: Vec<String> = qsub_args(job, a, script_name, &deps).iter().map(|a| super::shown(a)).collect();
-        writeln!(s, "#   {var}=$(qsub {})", shown.join(" ")).unwrap();
-        if a.step == Step::Render {
-            renders.push(format!("${var}"));
-        }
-    }
-    writeln!(s, "#").unwrap();
+    s.push_str(&job.submissions("pbs", "qsub", "deletes", max_array, |a, deps| qsub_args(job, a, script_name, deps)));
     writeln!(s, "#PBS -N {}", job.name).unwrap();
     let r = &job.resources;
     let mut select = format!("select=1:ncpus={}", r.cpus.unwrap_or(1));

@@ -4,7 +4,7 @@
 //! A task's number in its step is OFFSET + `$SLURM_ARRAY_TASK_ID` (a step longer than the
 //! cluster's `MaxArraySize` is several arrays).
 
-use super::{Array, Job, Step};
+use super::{Array, Job};
 use crate::{Error, Result};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -17,20 +17,9 @@ pub const DEFAULT_MAX_ARRAY_SIZE: usize = 1001;
 pub fn script(job: &Job, max_array: usize, script_name: &str) -> Result<String> {
     let mut s = String::from("#!/bin/bash\n");
     s.push_str(&job.header("Slurm"));
-    writeln!(s, "#\n# Submit (`sunshaft farm slurm --submit` runs these, and cancels what it submitted if one fails):")
-        .unwrap();
-    let mut renders = Vec::new();
-    for (i, a) in job.arrays(max_array).iter().enumerate() {
-        let var = format!("{}{}", a.step.name(), i);
-        let deps: Vec<String> = if a.step == Step::Merge { renders.clone() } else { Vec::new() };
-        let args = sbatch_args(job, a, script_name, &deps);
-        let shown: Vec<String> = args.iter().map(|a| super::shown(a)).collect();
-        writeln!(s, "#   {var}=$(sbatch {})", shown.join(" ")).unwrap();
-        if a.step == Step::Render {
-            renders.push(format!("${var}"));
-        }
-    }
-    writeln!(s, "#").unwrap();
+    s.push_str(
+        &job.submissions("slurm", "sbatch", "cancels", max_array, |a, deps| sbatch_args(job, a, script_name, deps)),
+    );
     let directive = |s: &mut String, key: &str, value: &str| writeln!(s, "#SBATCH --{key}={value}").unwrap();
     directive(&mut s, "job-name", &job.name);
     directive(&mut s, "chdir", &directive_path(&job.workdir, "the working folder")?);
