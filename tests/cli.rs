@@ -157,9 +157,11 @@ fn rendering_is_deterministic() {
     assert!(a == read("b.exr"), "two identical runs gave different EXR files");
     assert!(a == read("c.exr") && a == read("d.exr"), "the thread count changed the EXR");
     assert!(read("a.png") == read("b.png"), "two identical runs gave different PNG files");
-    // The same bytes for 1, 2 and 7 threads on each ray path: the packets as the CPU allows,
-    // four lanes at most, and ray by ray (the paths differ from each other by rounding).
-    for simd in ["", "avx2", "none"] {
+    // The same bytes for 1, 2 and 7 threads on each ray path, and on every path: the packets
+    // as wide as the CPU allows, four lanes at most, and one lane (one kernel text, the
+    // same operations in every lane; a path the CPU lacks falls back to the widest).
+    let mut each_path = Vec::new();
+    for simd in ["", "avx2", "scalar"] {
         let mut files = Vec::new();
         for threads in ["1", "2", "7"] {
             let out = format!("t{threads}{simd}.exr");
@@ -169,7 +171,9 @@ fn rendering_is_deterministic() {
             files.push(read(&out));
         }
         assert!(files.iter().all(|f| *f == files[0]), "SUNSHAFT_SIMD={simd:?}: the thread count changed the EXR");
+        each_path.push(files.swap_remove(0));
     }
+    assert!(each_path.iter().all(|f| *f == a), "the SIMD paths gave different EXR files");
 }
 
 /// A zero-area triangle among good ones is skipped with exactly one warning counting it.

@@ -16,7 +16,6 @@ pub mod output;
 pub mod render;
 pub mod scene;
 pub mod shot;
-#[cfg(target_arch = "x86_64")]
 pub mod simd;
 pub mod surface;
 

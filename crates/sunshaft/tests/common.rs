@@ -48,3 +48,10 @@ pub fn model_name(m: Model) -> &'static str {
         Model::Thesis => "thesis",
     }
 }
+
+/// Says on stderr, past the test harness's capture (which takes only `eprintln!`), that a
+/// test skipped something this machine lacks.
+pub fn skipped(what: &str) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr(), "SKIPPED: {what}");
+}

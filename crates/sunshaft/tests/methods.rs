@@ -174,39 +174,60 @@ fn three_passes_equal_one_beam_at_a_time() {
     }
 }
 
-/// The renderer traces camera rays four at a time (2×2 pixels, AVX2) or eight (two such
-/// blocks, AVX-512) in SIMD lanes, handing the uncommon cases to the scalar path: each ray
-/// must get the same stretches as when it is traced alone, in both models, at each width
-/// this CPU has, for full and partial packets, with the same ends to 1e-9 and the same values
-/// to 5e-5 (the kernel fuses multiply-adds, and the integrand's weight is in f32 on both
-/// paths, whose rounding `integrate::sweep::weight_f32` bounds by 8(1+g)²/(1−g)² ulps,
-/// 4·10⁻⁵ at g = 0.8); and the kernel must settle most of them itself.
+/// The renderer traces camera rays in the packet kernel, one at a time (scalar), four
+/// (2×2 pixels, AVX2) or eight (two such blocks, AVX-512) in SIMD lanes, handing the
+/// uncommon cases to the general scalar path: each ray must get the same stretches as when
+/// it is traced alone by the general path ([`Tracer::trace`], an independent text), in both
+/// models, at each width this CPU has, for full and partial packets, with the same ends to
+/// 1e-9 and the same values to 5e-5 (the kernel fuses multiply-adds, and the integrand's
+/// weight is in f32 on both paths, whose rounding `integrate::sweep::weight_f32` bounds by
+/// 8(1+g)²/(1−g)² ulps, 4·10⁻⁵ at g = 0.8); the kernel must settle most of them itself;
+/// and every width must give each ray the same stretches, bit for bit (one kernel text,
+/// the same operations in every lane).
 #[test]
 fn packets_agree_with_one_ray_at_a_time() {
     use sunshaft::integrate::Contribution;
+    use sunshaft::simd::Path;
+    for name in ["scalar", "avx2", "avx512"] {
+        if !Path::available().iter().any(|p| p.name() == name) {
+            common::skipped(&format!("no {name} on this CPU: its kernel is not compared here"));
+        }
+    }
     for model in ["physical", "thesis"] {
         let m = format!("water.model={model}");
         let scene = wavy_scene(&["camera.width=24", "camera.height=14", &m]);
-        let most = sunshaft::render::packet_width(&scene);
-        if most == 1 {
-            eprintln!("no AVX2 here: the packets are not used");
-            return;
-        }
-        for width in [4, 8].into_iter().filter(|&w| w <= most) {
+        assert!(sunshaft::render::ray_path(&scene).is_some(), "the kernel applies to this scene");
+        // Per width, each pixel's stretches in the kernel's order (for the bitwise comparison).
+        type Stretches = std::collections::BTreeMap<(usize, usize), Vec<(u32, Contribution)>>;
+        let mut by_width: Vec<Stretches> = Vec::new();
+        for path in Path::available() {
+            let width = path.lanes();
+            let mut seen = std::collections::BTreeMap::new();
             let mut tracer = sunshaft::render::Tracer::default();
             let (mut tests, mut handed, mut crossings, mut worst) = (0, 0, 0, 0f64);
             let block = [(0, 0), (1, 0), (0, 1), (1, 1), (2, 0), (3, 0), (2, 1), (3, 1)];
-            for j in (0..14).step_by(2) {
-                for i in (0..24).step_by(width / 2) {
+            let (bw, bh) = match width {
+                8 => (4, 2),
+                4 => (2, 2),
+                _ => (1, 1),
+            };
+            for j in (0..14).step_by(bh) {
+                for i in (0..24).step_by(bw) {
                     let at: Vec<_> = block[..width].iter().map(|(a, b)| (i + a, j + b)).collect();
                     let rays: Vec<_> =
                         at.iter().map(|&(a, b)| scene.ray(scene.camera.direction(a, b, 0.5, 0.5))).collect();
                     // The last blocks in a row as partial packets (width − 1, width − 2, ...).
-                    let n = if i + width / 2 >= 24 { width - 1 - j % width } else { width };
+                    let n = if width > 1 && i + bw >= 24 { width - 1 - j % width } else { width };
                     let mut lanes: Vec<Vec<(u32, Contribution)>> = vec![Vec::new(); width];
-                    let stats = tracer.trace_packet(&scene, &rays[..n], width, |lane, b, c| lanes[lane].push((b, c)));
+                    let stats = tracer.trace_packet(&scene, &rays[..n], path, |lane, b, c| lanes[lane].push((b, c)));
+                    for (lane, list) in lanes.iter().enumerate().take(n) {
+                        // In beam order (the candidates come in another order at each width).
+                        let mut list = list.clone();
+                        list.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.span.a.total_cmp(&b.1.span.a)));
+                        seen.insert(at[lane], list);
+                    }
                     // The renderer's sums in lanes: the same totals and counts.
-                    let (sums, counted) = tracer.trace_packet_sums(&scene, &rays[..n], width);
+                    let (sums, counted) = tracer.trace_packet_sums(&scene, &rays[..n], path);
                     for lane in 0..width {
                         let total = lanes[lane].iter().fold(sunshaft::scene::Rgb::ZERO, |t, (_, c)| t + c.value);
                         assert!(
@@ -254,6 +275,17 @@ fn packets_agree_with_one_ray_at_a_time() {
                 "{model}, {width} lanes: {crossings} crossings, {handed} of {tests} beam tests handed over, \
                  values within {worst:.1e}"
             );
+            by_width.push(seen);
+        }
+        let (one, wider) = by_width.split_first().expect("the scalar path is always there");
+        for other in wider {
+            let mut compared = 0;
+            for (pixel, list) in other {
+                let same = one.get(pixel).expect("the scalar pass traces every pixel");
+                assert!(list == same, "{model}: pixel {pixel:?}: the widths disagree in some bit");
+                compared += list.len();
+            }
+            assert!(compared > 1000, "{model}: only {compared} stretches compared");
         }
     }
 }

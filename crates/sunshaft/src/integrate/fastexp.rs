@@ -17,19 +17,11 @@ pub fn exp_rgb(v: Rgb) -> Rgb {
     Rgb::new(e.x as f64, e.y as f64, e.z as f64)
 }
 
-/// The range exponents are clamped to.
-pub(crate) const CLAMP: (f32, f32) = (-87.0, 88.0);
-/// 1.5·2²³: adding it rounds to an integer n and leaves n in the low mantissa bits.
-pub(crate) const ROUND32: f32 = 12_582_912.0;
-/// ln 2 in two parts (Cody–Waite): n·LN2_HI is exact for |n| ≤ 127.
-pub(crate) const LN2_HI: f32 = 0.693_145_75;
-pub(crate) const LN2_LO: f32 = 1.428_606_8e-6;
-/// The Taylor coefficients of e^r, highest order first (Horner's order).
-pub(crate) const TAYLOR: [f32; 8] = [1.0 / 5040.0, 1.0 / 720.0, 1.0 / 120.0, 1.0 / 24.0, 1.0 / 6.0, 0.5, 1.0, 1.0];
+use crate::simd::expf::{CLAMP, LN2_HI, LN2_LO, ROUND32, TAYLOR};
 
 /// e^x in each of four f32 lanes, as [`exp_rgb`] (the same error bound). The packet
-/// kernels have the same steps in eight and sixteen lanes (`simd::F8::exp`,
-/// `simd::avx512::S16::exp`), the polynomial's multiply-adds fused (within 2 ulps of this).
+/// kernel has the same steps at every width (`simd::exp_steps`), the polynomial's
+/// multiply-adds fused (within 2 ulps of this).
 #[inline(always)]
 pub fn exp_lanes(x: glam::Vec4) -> glam::Vec4 {
     use glam::Vec4;

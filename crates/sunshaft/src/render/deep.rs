@@ -4,7 +4,7 @@
 //! time, so that a caller can write each band's scanlines and let them go (a deep image is
 //! never held whole).
 
-use super::{RayTotals, TILE, Tracer, for_each_packet, packet_width};
+use super::{RayTotals, TILE, Tracer, for_each_packet, ray_path};
 use crate::accel::PACKET;
 use crate::deep::{self, DeepSettings, Depth, Sample, Stretch};
 use crate::output::Image;
@@ -101,7 +101,7 @@ struct TileScratch {
 /// all made the deep job 2.1× the flat one on the production frame). The samples are the
 /// same either way: each pixel's stretches arrive in the same order (`per_packet` = false
 /// takes the general way, for the test that compares the two).
-#[multiversion::multiversion(targets("x86_64+avx2"))]
+#[multiversion::multiversion(targets("x86_64+avx2+fma"))]
 #[allow(clippy::too_many_arguments)]
 fn deep_tile(
     tracer: &mut Tracer,
@@ -126,27 +126,27 @@ fn deep_tile(
     let push = |list: &mut Vec<Stretch>, z: f64, (a, b): (f64, f64), value: Rgb| {
         list.push(Stretch { z0: a * z, z1: b * z, rgb: (value * weight).to_array() });
     };
-    let width = packet_width(scene);
+    let path = ray_path(scene);
     let mut tile = DeepTile {
         flat: Vec::with_capacity(n),
         counts: Vec::with_capacity(n),
         samples: Vec::with_capacity(n * settings.max_samples.clamp(1, 16)),
     };
     let max = settings.max_samples;
-    if per_packet && width > 1 && offsets.len() == 1 && max > 0 {
+    if let Some(path) = path.filter(|_| per_packet && offsets.len() == 1 && max > 0) {
         let TileScratch { lanes, slots, samples, bins, .. } = scratch;
         const NONE: Sample = Sample { z: 0.0, z_back: 0.0, rgb: [0.0; 3] };
         slots.clear();
         slots.resize(n * max, NONE);
         tile.flat.resize(n, [0.0; 3]);
         tile.counts.resize(n, 0);
-        for_each_packet(tracer, scene, offsets, (x0, x1), (y0, y1), |tracer, packet, at| {
+        for_each_packet(tracer, scene, path, offsets, (x0, x1), (y0, y1), |tracer, packet, at| {
             let z: [f64; PACKET] = std::array::from_fn(|k| packet.get(k).map_or(0.0, |r| scale(r.dir)));
             lanes.iter_mut().for_each(Vec::clear);
             // Each lane's depth range and flat sum, kept as its stretches come.
             let mut bounds = [(f64::INFINITY, f64::NEG_INFINITY); PACKET];
             let mut flat = [Rgb::ZERO; PACKET];
-            let stats = tracer.trace_packet(scene, packet, width, |lane, _, c| {
+            let stats = tracer.trace_packet(scene, packet, path, |lane, _, c| {
                 let (z0, z1) = (c.span.a * z[lane], c.span.b * z[lane]);
                 let rgb = c.value * weight;
                 let b = &mut bounds[lane];
@@ -173,28 +173,31 @@ fn deep_tile(
     let stretches = &mut scratch.stretches;
     stretches.resize_with(n, Vec::new);
     stretches.iter_mut().for_each(Vec::clear);
-    if width == 1 {
-        for j in y0..y1 {
-            for i in x0..x1 {
-                for &(a, b) in offsets {
-                    let ray = scene.ray(scene.camera.direction(i, j, a, b));
-                    let z = scale(ray.dir);
-                    let list = &mut stretches[index((i, j))];
-                    let stats = tracer.trace(scene, &ray, |_, c| push(list, z, (c.span.a, c.span.b), c.value));
-                    tracer.totals.add(&RayTotals::ray(&stats));
+    match path {
+        None => {
+            for j in y0..y1 {
+                for i in x0..x1 {
+                    for &(a, b) in offsets {
+                        let ray = scene.ray(scene.camera.direction(i, j, a, b));
+                        let z = scale(ray.dir);
+                        let list = &mut stretches[index((i, j))];
+                        let stats = tracer.trace(scene, &ray, |_, c| push(list, z, (c.span.a, c.span.b), c.value));
+                        tracer.totals.add(&RayTotals::ray(&stats));
+                    }
                 }
             }
         }
-    } else {
-        for_each_packet(tracer, scene, offsets, (x0, x1), (y0, y1), |tracer, packet, at| {
-            let z: [f64; PACKET] = std::array::from_fn(|k| packet.get(k).map_or(0.0, |r| scale(r.dir)));
-            let stats = tracer.trace_packet(scene, packet, width, |lane, _, c| {
-                push(&mut stretches[index(at[lane])], z[lane], (c.span.a, c.span.b), c.value)
+        Some(path) => {
+            for_each_packet(tracer, scene, path, offsets, (x0, x1), (y0, y1), |tracer, packet, at| {
+                let z: [f64; PACKET] = std::array::from_fn(|k| packet.get(k).map_or(0.0, |r| scale(r.dir)));
+                let stats = tracer.trace_packet(scene, packet, path, |lane, _, c| {
+                    push(&mut stretches[index(at[lane])], z[lane], (c.span.a, c.span.b), c.value)
+                });
+                for s in &stats[..packet.len()] {
+                    tracer.totals.add(&RayTotals::ray(s));
+                }
             });
-            for s in &stats[..packet.len()] {
-                tracer.totals.add(&RayTotals::ray(s));
-            }
-        });
+        }
     }
     let samples = &mut scratch.samples;
     for list in &stretches[..n] {
@@ -274,10 +277,7 @@ mod tests {
                 .map(String::from)
                 .to_vec();
         let scene = Scene::load(default_scene(&set).unwrap()).unwrap();
-        if packet_width(&scene) == 1 {
-            eprintln!("SKIPPED: no packet kernel on this machine (AVX2 or AVX-512 missing)");
-            return;
-        }
+        assert!(ray_path(&scene).is_some(), "the default scene takes the packet kernel");
         let offsets = scene.camera.offsets();
         let settings = &scene.desc.deep;
         let (mut tracer, mut scratch) = (Tracer::default(), TileScratch::default());

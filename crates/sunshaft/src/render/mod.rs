@@ -1,31 +1,31 @@
 //! Rendering: tiles of pixels in parallel (rayon), each pixel the average of its samples,
 //! each sample the sum over the beams its ray crosses.
 //!
-//! Where the CPU has AVX2, camera rays go in packets ([`Tracer::trace_packet_sums`]): four
-//! (2×2 pixels), or eight (two such blocks side by side) with AVX-512. Each tile first lists
-//! the BVH segment boxes its rays may meet (`Accel::begin_tile`), each 8×8 block of it
-//! narrows that list (`Accel::begin_block`), each packet finds the union of its rays'
-//! candidate beams in its block's list, and the kernel ([`packet::x4::beam`],
-//! [`packet::x8::beam`]) settles each beam for all its rays in SIMD lanes, leaving the rare
-//! hard cases (chords that turn back at a fold, near-degenerate sweeps) to the scalar path,
-//! which agrees with it to rounding. Otherwise a camera ray goes through three passes over
-//! its candidates ([`Tracer::trace`]: edge roots, pieces,
-//! integrals). The whole ray path is compiled for the baseline x86-64 and for AVX2, chosen
-//! at run time (`render_tile`, [`packet_width`], [`simd_path`]).
+//! Camera rays go in packets ([`Tracer::trace_packet_sums`]) on the SIMD path of the CPU
+//! ([`ray_path`]): eight rays (two 2×2 blocks of pixels side by side) with AVX-512, four
+//! (2×2) with AVX2, one elsewhere. Each tile first lists the BVH segment boxes its rays may
+//! meet (`Accel::begin_tile`), each 8×8 block of it narrows that list
+//! (`Accel::begin_block`), each packet finds the union of its rays' candidate beams in its
+//! block's list, and the packet kernel ([`packet::beam`], one text for every width) settles
+//! each beam for all its rays in lanes, leaving the rare hard cases (chords that turn back
+//! at a fold, near-degenerate sweeps) to the general scalar path ([`trace_beam`]), which
+//! agrees with it to rounding. Where the kernel does not apply (the thesis's secant side
+//! crossings), each ray goes through the general path alone ([`Tracer::trace`]). The whole
+//! ray path is compiled for the baseline x86-64 and for AVX2 with FMA, chosen at run time
+//! (`render_tile`).
 
 pub mod deep;
-#[cfg(target_arch = "x86_64")]
 pub mod packet;
 
-use crate::accel::{PACKET, PacketCandidate, Query};
-use crate::beam::Beam;
+use crate::accel::{PACKET, Query};
 use crate::beam::intersect::Ray;
 use crate::beam::intersect::SideMethod;
-use crate::beam::sweep::{Edges, Piece, Sweep, Viewed, edges, pieces_on};
+use crate::beam::sweep::Piece;
 use crate::integrate::sweep::thesis_piece;
-use crate::integrate::{Contribution, Hint, Workspace, piece_span, swept_contribution, trace_beam, trace_beam_in_r};
+use crate::integrate::{Contribution, Hint, Workspace, piece_span, trace_beam};
 use crate::output::Image;
-use crate::scene::{Model, Rgb, Scene};
+use crate::scene::{Rgb, Scene};
+use crate::simd::Path;
 use crate::{Error, Result};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -42,10 +42,6 @@ pub const BLOCK: usize = 8;
 pub struct Tracer {
     query: Query,
     ws: Workspace,
-    /// Each candidate's sweep polynomials, edge roots and pieces (a range of `pieces`), for
-    /// the current ray.
-    swept: Vec<(Sweep, Edges, std::ops::Range<usize>)>,
-    pieces: Vec<Piece>,
     /// The rays of the current tile, and of the current block in it.
     tile_rays: Vec<Ray>,
     block_rays: Vec<Ray>,
@@ -102,8 +98,9 @@ pub struct RayStats {
 
 impl Tracer {
     /// Every crossed beam stretch along `ray`, beam by beam in the finder's order (a beam's
-    /// stretches together; on camera rays, those of the rare beams traced by events in r
-    /// come first).
+    /// stretches together), by the general scalar path ([`trace_beam`]): any ray, any side
+    /// method. Camera rays render through the kernel ([`Tracer::trace_packet`]) where it
+    /// applies; this is the reference the kernel is tested against.
     #[inline(always)]
     pub fn trace(&mut self, scene: &Scene, ray: &Ray, mut sink: impl FnMut(u32, Contribution)) -> RayStats {
         let mut stats = RayStats::default();
@@ -112,47 +109,6 @@ impl Tracer {
         // The per-beam precomputation holds for rays from the camera.
         let from_camera = ray.origin == scene.camera.position;
         let start_inside = |b: usize| scene.camera_inside.as_ref().map(|v| v[b]).filter(|_| from_camera);
-        if from_camera && scene.method == SideMethod::Exact && scene.views.len() == scene.beams.len() {
-            // In three passes, each with few data-dependent branches so that the CPU
-            // overlaps the square roots and divisions of many beams: every candidate's
-            // edge roots, then the pieces of its chords (beams whose sweep is
-            // ill-conditioned are traced by events in r at once), then the integrals.
-            self.swept.clear();
-            for c in cands {
-                let b = c.beam as usize;
-                let sw = Sweep::from_view(&scene.views[b], ray.dir);
-                self.swept.push((sw, edges(&scene.beams[b], &sw, (c.s_lo, c.s_hi)), 0..0));
-            }
-            self.pieces.clear();
-            for (c, (sw, e, range)) in cands.iter().zip(&mut self.swept) {
-                let b = c.beam as usize;
-                let start = self.pieces.len();
-                if pieces_on(&scene.beams[b], ray, sw, e, &mut self.pieces) {
-                    *range = start..self.pieces.len();
-                } else {
-                    trace_beam_in_r(
-                        &scene.beams[b],
-                        ray,
-                        &scene.medium,
-                        SideMethod::Exact,
-                        start_inside(b),
-                        &mut self.ws,
-                        |contribution| {
-                            stats.crossings += 1;
-                            sink(c.beam, contribution)
-                        },
-                    );
-                }
-            }
-            for (c, (sw, _, range)) in cands.iter().zip(&self.swept) {
-                let beam = &scene.beams[c.beam as usize];
-                for p in &self.pieces[range.clone()] {
-                    stats.crossings += 1;
-                    sink(c.beam, swept_contribution(beam, ray, &scene.medium, sw, p));
-                }
-            }
-            return stats;
-        }
         for c in cands {
             let b = c.beam as usize;
             let hint = Hint {
@@ -168,23 +124,23 @@ impl Tracer {
         stats
     }
 
-    /// [`Tracer::trace`] for up to `width` camera rays at once (`width` from
-    /// [`packet_width`], or 4 where that is 8), with `sink(lane, beam, stretch)`: the union
-    /// of their candidate beams ([`crate::accel::Accel::candidates_packet`]: each four of
-    /// them should be a 2×2 block of pixels), each against all the rays in the SIMD kernel
-    /// ([`packet::x4::beam`], [`packet::x8::beam`]); the lanes it leaves to the scalar path
-    /// go through [`trace_beam`]. Stretches and values are those of [`Tracer::trace`] (to
-    /// rounding: the kernel fuses multiply-adds), in another order. Ray by ray where no
-    /// kernel applies.
+    /// [`Tracer::trace`] for up to `path.lanes()` camera rays at once (`path` from
+    /// [`ray_path`], or a narrower one), with `sink(lane, beam, stretch)`: the union of their
+    /// candidate beams ([`crate::accel::Accel::candidates_packet`]: each four of them should
+    /// be a 2×2 block of pixels), each against all the rays in the kernel
+    /// ([`packet::beam`], lane = ray); the lanes it leaves to the scalar path go through
+    /// [`trace_beam`]. Stretches and values are those of [`Tracer::trace`] to rounding (the
+    /// kernel fuses multiply-adds and keeps its values' last steps in f32), in another order;
+    /// every width gives the same bits.
     #[inline(always)]
     pub fn trace_packet(
         &mut self,
         scene: &Scene,
         rays: &[Ray],
-        width: usize,
+        path: Path,
         sink: impl FnMut(usize, u32, Contribution),
     ) -> [RayStats; PACKET] {
-        self.trace_packet_into(scene, rays, width, sink, None)
+        self.trace_packet_into(scene, rays, path, sink, None)
     }
 
     /// The radiance along each of `rays` (the sums of [`Tracer::trace_packet`]'s stretches,
@@ -194,11 +150,11 @@ impl Tracer {
         &mut self,
         scene: &Scene,
         rays: &[Ray],
-        width: usize,
+        path: Path,
     ) -> ([Rgb; PACKET], [RayStats; PACKET]) {
         let mut sample = [Rgb::ZERO; PACKET];
         let mut sums = [[0.0; PACKET]; 3];
-        let stats = self.trace_packet_into(scene, rays, width, |lane, _, c| sample[lane] += c.value, Some(&mut sums));
+        let stats = self.trace_packet_into(scene, rays, path, |lane, _, c| sample[lane] += c.value, Some(&mut sums));
         for (lane, s) in sample.iter_mut().enumerate() {
             *s += Rgb::new(sums[0][lane], sums[1][lane], sums[2][lane]);
         }
@@ -212,53 +168,36 @@ impl Tracer {
         &mut self,
         scene: &Scene,
         rays: &[Ray],
-        width: usize,
-        mut sink: impl FnMut(usize, u32, Contribution),
+        path: Path,
+        sink: impl FnMut(usize, u32, Contribution),
         sums: Option<&mut [[f64; PACKET]; 3]>,
     ) -> [RayStats; PACKET] {
-        let n = rays.len().min(PACKET);
-        #[cfg(target_arch = "x86_64")]
-        if n > 0 && n <= width && width <= packet_width(scene) {
-            let physical = scene.medium.model == Model::Physical;
-            let padded = |k: usize| rays[k.min(n - 1)];
-            if width == 8 {
-                // SAFETY: `packet_width` found AVX-512F, which `x8` is compiled for.
-                let lanes = unsafe { packet::x8::Rays::new(&std::array::from_fn(padded)) };
-                return self.trace_packets(scene, &rays[..n], sink, sums, |beam, view, c| unsafe {
-                    packet::x8::beam(beam, view, &lanes, (&c.s_lo, &c.s_hi), &scene.medium, physical)
-                });
-            }
-            if width == 4 {
-                // SAFETY: `packet_width` found AVX2, which `x4` is compiled for.
-                let lanes = unsafe { packet::x4::Rays::new(&std::array::from_fn(padded)) };
-                return self.trace_packets(scene, &rays[..n], sink, sums, |beam, view, c| unsafe {
-                    packet::x4::beam(beam, view, &lanes, (&c.s_lo, &c.s_hi), &scene.medium, physical)
-                });
-            }
+        let n = rays.len().min(path.lanes());
+        if n == 0 {
+            return [RayStats::default(); PACKET];
         }
-        // Ray by ray: every stretch goes to `sink`.
-        #[cfg(not(target_arch = "x86_64"))]
-        let _ = sums;
-        let mut stats = [RayStats::default(); PACKET];
-        for (lane, ray) in rays[..n].iter().enumerate() {
-            stats[lane] = self.trace(scene, ray, |beam, c| sink(lane, beam, c));
+        match path {
+            Path::Scalar(isa) => self.trace_packets(isa, scene, &rays[..n], sink, sums),
+            #[cfg(target_arch = "x86_64")]
+            Path::Avx2(isa) => self.trace_packets(isa, scene, &rays[..n], sink, sums),
+            #[cfg(target_arch = "x86_64")]
+            Path::Avx512(isa) => self.trace_packets(isa, scene, &rays[..n], sink, sums),
         }
-        stats
     }
 
-    /// [`Tracer::trace_packet`] with the kernel `kernel(beam, view, candidate)` of one width.
-    #[cfg(target_arch = "x86_64")]
+    /// [`Tracer::trace_packet`] with the kernel of one width.
     #[inline(always)]
-    fn trace_packets<const N: usize>(
+    fn trace_packets<const N: usize, K: packet::Kernel<N>>(
         &mut self,
+        isa: K,
         scene: &Scene,
         rays: &[Ray],
         mut sink: impl FnMut(usize, u32, Contribution),
         mut sums: Option<&mut [[f64; PACKET]; 3]>,
-        kernel: impl Fn(&Beam, &Viewed, &PacketCandidate) -> packet::BeamOut<N>,
     ) -> [RayStats; PACKET] {
         let mut stats = [RayStats::default(); PACKET];
         let start_inside = |b: usize| scene.camera_inside.as_ref().map(|v| v[b]);
+        let lanes = isa.rays(&std::array::from_fn(|k| rays[k.min(rays.len() - 1)]));
         let cands = scene.accel.candidates_packet(rays, &mut self.query);
         stats[0].lane_slots = (N * cands.len()) as u64;
         for (i, c) in cands.iter().enumerate() {
@@ -270,7 +209,7 @@ impl Tracer {
             }
             let b = c.beam as usize;
             let beam = &scene.beams[b];
-            let out = kernel(beam, &scene.views[b], c);
+            let out = isa.beam(beam, &scene.views[b], &lanes, (&c.s_lo, &c.s_hi), &scene.medium);
             for (lane, st) in stats.iter_mut().enumerate().take(N) {
                 st.beam_tests += u64::from(c.lanes >> lane & 1);
             }
@@ -438,10 +377,11 @@ pub fn render_rows_in(
 /// baseline x86-64 (SSE2, 2-wide f64) and for AVX2 (4-wide f64 lanes, three-operand
 /// forms), chosen at run time by the CPU's features (the `multiversion` crate does the
 /// detection and the dispatch), so one binary runs everywhere and uses the wide lanes where
-/// they exist. Rust never fuses a·b + c on its own, so the scalar path gives the same bits
-/// in both; an AVX-512 clone measured no faster (±1%). The packet kernels are compiled for
-/// their own features (AVX2 and FMA, AVX-512F and FMA) and fuse multiply-adds.
-#[multiversion::multiversion(targets("x86_64+avx2"))]
+/// they exist. Rust never fuses a·b + c on its own, so the general path gives the same bits
+/// in both; an AVX-512 clone measured no faster (±1%). The packet kernel is compiled for
+/// each width's own features (`packet::Kernel`); at one lane it inlines here, where FMA
+/// makes its fused multiply-adds single instructions (without FMA, the C library's `fma`).
+#[multiversion::multiversion(targets("x86_64+avx2+fma"))]
 fn render_tile(
     tracer: &mut Tracer,
     scene: &Scene,
@@ -450,21 +390,20 @@ fn render_tile(
     (y0, y1): (usize, usize),
     px: &mut Vec<Rgb>,
 ) {
-    if packet_width(scene) == 1 {
+    let Some(path) = ray_path(scene) else {
         for j in y0..y1 {
             for i in x0..x1 {
                 px.push(tracer.pixel(scene, offsets, i, j));
             }
         }
         return;
-    }
-    let width = packet_width(scene);
+    };
     let tw = x1 - x0;
     px.clear();
     px.resize(tw * (y1 - y0), Rgb::ZERO);
     let index = |(a, b): (usize, usize)| (b - y0) * tw + a - x0;
-    for_each_packet(tracer, scene, offsets, (x0, x1), (y0, y1), |tracer, packet, at| {
-        let (sample, stats) = tracer.trace_packet_sums(scene, packet, width);
+    for_each_packet(tracer, scene, path, offsets, (x0, x1), (y0, y1), |tracer, packet, at| {
+        let (sample, stats) = tracer.trace_packet_sums(scene, packet, path);
         for k in 0..packet.len() {
             px[index(at[k])] += sample[k];
             tracer.totals.add(&RayTotals::ray(&stats[k]));
@@ -485,13 +424,17 @@ fn render_tile(
 pub(crate) fn for_each_packet(
     tracer: &mut Tracer,
     scene: &Scene,
+    path: Path,
     offsets: &[(f64, f64)],
     (x0, x1): (usize, usize),
     (y0, y1): (usize, usize),
     mut visit: impl FnMut(&mut Tracer, &[Ray], &[(usize, usize)]),
 ) {
-    let width = packet_width(scene);
-    let (bw, bh) = if width == 8 { (4, 2) } else { (2, 2) };
+    let (bw, bh) = match path.lanes() {
+        8 => (4, 2),
+        4 => (2, 2),
+        _ => (1, 1),
+    };
     let tw = x1 - x0;
     let index = |(a, b): (usize, usize)| (b - y0) * tw + a - x0;
     for &(da, db) in offsets {
@@ -543,6 +486,11 @@ pub(crate) fn for_each_packet(
 }
 
 /// Asks the CPU to bring the cache lines of `x` closer (a hint: no effect on results).
+#[cfg(not(target_arch = "x86_64"))]
+#[inline(always)]
+fn prefetch<T>(_: &T) {}
+
+/// Asks the CPU to bring the cache lines of `x` closer (a hint: no effect on results).
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
 fn prefetch<T>(x: &T) {
@@ -556,48 +504,21 @@ fn prefetch<T>(x: &T) {
     }
 }
 
-/// How many camera rays [`Tracer::trace_packet`] runs at once for this scene on this CPU:
-/// 8 with AVX-512F, 4 with AVX2, 1 (ray by ray) without either, and without exact side
-/// crossings or the per-beam views from the camera. `SUNSHAFT_SIMD=avx2` (or `none`) in the
-/// environment caps it at 4 (or 1), to compare the paths.
+/// The SIMD path of camera rays in this scene on this CPU ([`crate::simd::path`]: the
+/// widest it has, or the one `SUNSHAFT_SIMD` names), or `None` where the kernel does not
+/// apply (side crossings other than exact, or no per-beam views from the camera): then
+/// each ray is traced alone ([`Tracer::trace`]).
 #[inline(always)]
-pub fn packet_width(scene: &Scene) -> usize {
-    if scene.method != SideMethod::Exact || scene.views.len() != scene.beams.len() {
-        return 1;
-    }
-    cpu_packet_width()
-}
-
-/// [`packet_width`]'s CPU part, found once.
-fn cpu_packet_width() -> usize {
-    static WIDTH: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
-    *WIDTH.get_or_init(|| {
-        let cap = match std::env::var("SUNSHAFT_SIMD").as_deref() {
-            Ok("none") => 1,
-            Ok("avx2") => 4,
-            _ => 8,
-        };
-        #[cfg(target_arch = "x86_64")]
-        {
-            let fma = std::is_x86_feature_detected!("fma");
-            if fma && std::is_x86_feature_detected!("avx512f") {
-                return cap.min(8);
-            }
-            if fma && std::is_x86_feature_detected!("avx2") {
-                return cap.min(4);
-            }
-        }
-        let _ = cap;
-        1
-    })
+pub fn ray_path(scene: &Scene) -> Option<Path> {
+    (scene.method == SideMethod::Exact && scene.views.len() == scene.beams.len()).then(crate::simd::path)
 }
 
 /// Which ray path this CPU runs (for the benchmarks' records).
 pub fn simd_path() -> &'static str {
-    match cpu_packet_width() {
+    match crate::simd::path().lanes() {
         8 => "AVX-512F, eight rays per packet (detected at run time)",
         4 => "AVX2, four rays per packet (detected at run time)",
-        _ => "ray by ray (no AVX2 detected, or SUNSHAFT_SIMD set)",
+        _ => "scalar, one ray per packet (no AVX2 detected, or SUNSHAFT_SIMD=scalar)",
     }
 }
 

@@ -101,9 +101,9 @@ impl Bvh {
             return;
         }
         #[cfg(target_arch = "x86_64")]
-        if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
-            // SAFETY: AVX2 and FMA (which `simd::F8` needs) were just detected.
-            return unsafe { self.scan8(prims, &rays[..n], out) };
+        if let Some(isa) = crate::simd::path().avx2() {
+            // SAFETY: the token proves the CPU has AVX2 and FMA, the features of `scan8`.
+            return unsafe { self.scan8(isa, prims, &rays[..n], out) };
         }
         let four = |g: usize| {
             let group = &rays[4 * g..n.min(4 * g + 4)];
@@ -119,8 +119,8 @@ impl Bvh {
     /// (the same f32 operations, lane = ray, as [`Packet4::test`]).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    fn scan8(&self, prims: &[u32], rays: &[Ray], out: &mut Vec<PacketCandidate>) {
-        use crate::simd::F8;
+    fn scan8(&self, isa: crate::simd::Avx2, prims: &[u32], rays: &[Ray], out: &mut Vec<PacketCandidate>) {
+        use crate::simd::{Isa, Narrow, avx2::F8};
         let n = rays.len();
         let o = shear_point(rays[0].origin, self.shear).as_vec3a();
         // Per ray: the inverse direction on the axes and on the diagonals, and the range.
@@ -133,14 +133,14 @@ impl Bvh {
                 q[k] = x;
             }
         }
-        let [ix, iy, iz, ip, im, t0, t1] = q.map(|x| F8::from_array(x));
-        let (ox, oy, oz) = (F8::splat(o.x), F8::splat(o.y), F8::splat(o.z));
-        let (op, om) = (F8::splat(o.x + o.z), F8::splat(o.x - o.z));
+        let [ix, iy, iz, ip, im, t0, t1] = q.map(|x| isa.load32(x));
+        let (ox, oy, oz) = (isa.splat32(o.x), isa.splat32(o.y), isa.splat32(o.z));
+        let (op, om) = (isa.splat32(o.x + o.z), isa.splat32(o.x - o.z));
         let active = (1u32 << n) - 1;
         self.scan_with(prims, out, |p| {
             let b = &p.bounds;
             let axis = |lo: f32, hi: f32, o: F8, i: F8| {
-                let (a, c) = ((F8::splat(lo) - o) * i, (F8::splat(hi) - o) * i);
+                let (a, c) = ((isa.splat32(lo) - o) * i, (isa.splat32(hi) - o) * i);
                 (a.min(c).max(t0), a.max(c).min(t1))
             };
             let (nx, fx) = axis(b.lo.x, b.hi.x, ox, ix);
@@ -148,7 +148,7 @@ impl Bvh {
             let (nz, fz) = axis(b.lo.z, b.hi.z, oz, iz);
             let (mut near, mut far) = (nx.max(ny).max(nz), fx.min(fy).min(fz));
             for (k, (o, i)) in [(op, ip), (om, im)].into_iter().enumerate() {
-                let (a, c) = ((F8::splat(p.diag_lo[k]) - o) * i, (F8::splat(p.diag_hi[k]) - o) * i);
+                let (a, c) = ((isa.splat32(p.diag_lo[k]) - o) * i, (isa.splat32(p.diag_hi[k]) - o) * i);
                 (near, far) = (a.min(c).max(near), a.max(c).min(far));
             }
             near.le_bits(far) & active
