@@ -6,7 +6,7 @@
 //! other such values. So where one exists the CPU has AVX2 and FMA, the instructions of
 //! every `unsafe` block below.
 
-use super::{ExpLanes, Isa, Lanes, Mask, Narrow};
+use super::{ExpLanes, Isa, Lanes, Mask, Narrow, binary, x86_width};
 use std::arch::x86_64::*;
 use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 
@@ -37,32 +37,74 @@ pub struct F8(__m256);
 // `M4` or `F8`, which exist only where the CPU has AVX2 and FMA (module text); the loads
 // and stores touch exactly the arrays they are given.
 
-impl Isa<4> for Avx2 {
-    type F = F4;
-    type H = F8;
-    #[inline(always)]
-    fn splat(self, x: f64) -> F4 {
-        F4(unsafe { _mm256_set1_pd(x) })
+x86_width! {
+    Avx2, 4, f64: F4, mask: M4, f32: F8,
+    pd: [_mm256_set1_pd, _mm256_loadu_pd, _mm256_storeu_pd, _mm256_fmadd_pd, _mm256_sqrt_pd, _mm256_max_pd,
+         _mm256_min_pd, _mm256_cmp_pd],
+    ps: [_mm256_set1_ps, _mm256_fmadd_ps, _mm256_sqrt_ps, _mm256_max_ps, _mm256_min_ps],
+    epi32: [_mm256_set1_epi32, _mm256_sub_epi32, _mm256_add_epi32, _mm256_slli_epi32, _mm256_castps_si256,
+            _mm256_castsi256_ps],
+    isa {
+        #[inline(always)]
+        fn lanes_f32(self, a: &[glam::Vec4; 2]) -> F4 {
+            F4(unsafe { _mm256_cvtps_pd(a[0].into()) })
+        }
+        #[inline(always)]
+        fn none(self) -> M4 {
+            M4(unsafe { _mm256_setzero_pd() })
+        }
+        #[inline(always)]
+        fn pair32(self, lo: f32, hi: f32) -> F8 {
+            F8(unsafe { _mm256_blend_ps::<0xF0>(_mm256_set1_ps(lo), _mm256_set1_ps(hi)) })
+        }
     }
-    #[inline(always)]
-    fn load(self, a: [f64; 4]) -> F4 {
-        F4(unsafe { _mm256_loadu_pd(a.as_ptr()) })
+    lanes {
+        #[inline(always)]
+        fn abs(self) -> F4 {
+            F4(unsafe { _mm256_andnot_pd(_mm256_set1_pd(-0.0), self.0) })
+        }
+        #[inline(always)]
+        fn copysign(self, sign: F4) -> F4 {
+            unsafe {
+                let bit = _mm256_set1_pd(-0.0);
+                F4(_mm256_or_pd(_mm256_andnot_pd(bit, self.0), _mm256_and_pd(bit, sign.0)))
+            }
+        }
     }
-    #[inline(always)]
-    fn lanes_f32(self, a: &[glam::Vec4; 2]) -> F4 {
-        F4(unsafe { _mm256_cvtps_pd(a[0].into()) })
-    }
-    #[inline(always)]
-    fn none(self) -> M4 {
-        M4(unsafe { _mm256_setzero_pd() })
-    }
-    #[inline(always)]
-    fn splat32(self, x: f32) -> F8 {
-        F8(unsafe { _mm256_set1_ps(x) })
-    }
-    #[inline(always)]
-    fn pair32(self, lo: f32, hi: f32) -> F8 {
-        F8(unsafe { _mm256_blend_ps::<0xF0>(_mm256_set1_ps(lo), _mm256_set1_ps(hi)) })
+    narrow {
+        #[inline(always)]
+        fn from_halves(lo: F4, hi: F4) -> F8 {
+            F8(unsafe { _mm256_set_m128(_mm256_cvtpd_ps(hi.0), _mm256_cvtpd_ps(lo.0)) })
+        }
+        #[inline(always)]
+        fn halves(self) -> (F4, F4) {
+            unsafe {
+                (
+                    F4(_mm256_cvtps_pd(_mm256_castps256_ps128(self.0))),
+                    F4(_mm256_cvtps_pd(_mm256_extractf128_ps::<1>(self.0))),
+                )
+            }
+        }
+        #[inline(always)]
+        fn swap_halves(self) -> F8 {
+            F8(unsafe { _mm256_permute2f128_ps::<0x01>(self.0, self.0) })
+        }
+        #[inline(always)]
+        fn low_both(self) -> F8 {
+            F8(unsafe { _mm256_permute2f128_ps::<0x00>(self.0, self.0) })
+        }
+        #[inline(always)]
+        fn high_both(self) -> F8 {
+            F8(unsafe { _mm256_permute2f128_ps::<0x11>(self.0, self.0) })
+        }
+        #[inline(always)]
+        fn abs(self) -> F8 {
+            F8(unsafe { _mm256_andnot_ps(_mm256_set1_ps(-0.0), self.0) })
+        }
+        #[inline(always)]
+        fn le_bits(self, o: F8) -> u32 {
+            (unsafe { _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(self.0, o.0)) }) as u32
+        }
     }
 }
 
@@ -71,63 +113,6 @@ impl Avx2 {
     #[inline(always)]
     pub fn load32(self, a: [f32; 8]) -> F8 {
         F8(unsafe { _mm256_loadu_ps(a.as_ptr()) })
-    }
-}
-
-impl Lanes<4> for F4 {
-    type Mask = M4;
-    #[inline(always)]
-    fn to_array(self) -> [f64; 4] {
-        let mut out = [0.0; 4];
-        unsafe { _mm256_storeu_pd(out.as_mut_ptr(), self.0) };
-        out
-    }
-    #[inline(always)]
-    fn fma(self, b: F4, c: F4) -> F4 {
-        F4(unsafe { _mm256_fmadd_pd(self.0, b.0, c.0) })
-    }
-    #[inline(always)]
-    fn sqrt(self) -> F4 {
-        F4(unsafe { _mm256_sqrt_pd(self.0) })
-    }
-    #[inline(always)]
-    fn abs(self) -> F4 {
-        F4(unsafe { _mm256_andnot_pd(_mm256_set1_pd(-0.0), self.0) })
-    }
-    #[inline(always)]
-    fn copysign(self, sign: F4) -> F4 {
-        unsafe {
-            let bit = _mm256_set1_pd(-0.0);
-            F4(_mm256_or_pd(_mm256_andnot_pd(bit, self.0), _mm256_and_pd(bit, sign.0)))
-        }
-    }
-    #[inline(always)]
-    fn max(self, o: F4) -> F4 {
-        F4(unsafe { _mm256_max_pd(self.0, o.0) })
-    }
-    #[inline(always)]
-    fn min(self, o: F4) -> F4 {
-        F4(unsafe { _mm256_min_pd(self.0, o.0) })
-    }
-    #[inline(always)]
-    fn lt(self, o: F4) -> M4 {
-        M4(unsafe { _mm256_cmp_pd::<_CMP_LT_OQ>(self.0, o.0) })
-    }
-    #[inline(always)]
-    fn le(self, o: F4) -> M4 {
-        M4(unsafe { _mm256_cmp_pd::<_CMP_LE_OQ>(self.0, o.0) })
-    }
-    #[inline(always)]
-    fn gt(self, o: F4) -> M4 {
-        M4(unsafe { _mm256_cmp_pd::<_CMP_GT_OQ>(self.0, o.0) })
-    }
-    #[inline(always)]
-    fn eq(self, o: F4) -> M4 {
-        M4(unsafe { _mm256_cmp_pd::<_CMP_EQ_OQ>(self.0, o.0) })
-    }
-    #[inline(always)]
-    fn is_finite(self) -> M4 {
-        self.abs().lt(F4(unsafe { _mm256_set1_pd(f64::INFINITY) }))
     }
 }
 
@@ -150,54 +135,6 @@ impl Mask<F4> for M4 {
     }
 }
 
-impl Narrow<4, F4> for F8 {
-    #[inline(always)]
-    fn from_halves(lo: F4, hi: F4) -> F8 {
-        F8(unsafe { _mm256_set_m128(_mm256_cvtpd_ps(hi.0), _mm256_cvtpd_ps(lo.0)) })
-    }
-    #[inline(always)]
-    fn halves(self) -> (F4, F4) {
-        unsafe {
-            (
-                F4(_mm256_cvtps_pd(_mm256_castps256_ps128(self.0))),
-                F4(_mm256_cvtps_pd(_mm256_extractf128_ps::<1>(self.0))),
-            )
-        }
-    }
-    #[inline(always)]
-    fn swap_halves(self) -> F8 {
-        F8(unsafe { _mm256_permute2f128_ps::<0x01>(self.0, self.0) })
-    }
-    #[inline(always)]
-    fn low_both(self) -> F8 {
-        F8(unsafe { _mm256_permute2f128_ps::<0x00>(self.0, self.0) })
-    }
-    #[inline(always)]
-    fn high_both(self) -> F8 {
-        F8(unsafe { _mm256_permute2f128_ps::<0x11>(self.0, self.0) })
-    }
-    #[inline(always)]
-    fn abs(self) -> F8 {
-        F8(unsafe { _mm256_andnot_ps(_mm256_set1_ps(-0.0), self.0) })
-    }
-    #[inline(always)]
-    fn le_bits(self, o: F8) -> u32 {
-        (unsafe { _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(self.0, o.0)) }) as u32
-    }
-    #[inline(always)]
-    fn fma(self, b: F8, c: F8) -> F8 {
-        F8(unsafe { _mm256_fmadd_ps(self.0, b.0, c.0) })
-    }
-    #[inline(always)]
-    fn sqrt(self) -> F8 {
-        F8(unsafe { _mm256_sqrt_ps(self.0) })
-    }
-    #[inline(always)]
-    fn exp(self) -> F8 {
-        super::exp_steps(self)
-    }
-}
-
 impl F8 {
     /// The smaller lane of each pair; `o` where either is NaN.
     #[inline(always)]
@@ -209,49 +146,7 @@ impl F8 {
     pub fn max(self, o: F8) -> F8 {
         F8(unsafe { _mm256_max_ps(self.0, o.0) })
     }
-    /// `c` in every lane.
-    #[inline(always)]
-    pub fn splat_as(self, c: f32) -> F8 {
-        F8(unsafe { _mm256_set1_ps(c) })
-    }
 }
-
-impl ExpLanes for F8 {
-    #[inline(always)]
-    fn splat_as(self, c: f32) -> F8 {
-        F8::splat_as(self, c)
-    }
-    #[inline(always)]
-    fn mul_add(self, b: F8, c: F8) -> F8 {
-        Narrow::fma(self, b, c)
-    }
-    #[inline(always)]
-    fn clamp_to(self, lo: f32, hi: f32) -> F8 {
-        self.max(self.splat_as(lo)).min(self.splat_as(hi))
-    }
-    #[inline(always)]
-    fn pow2_of_bits(self) -> F8 {
-        unsafe {
-            let base = _mm256_set1_epi32(super::expf::ROUND32.to_bits() as i32);
-            let bits = _mm256_sub_epi32(_mm256_castps_si256(self.0), base);
-            F8(_mm256_castsi256_ps(_mm256_slli_epi32::<23>(_mm256_add_epi32(bits, _mm256_set1_epi32(127)))))
-        }
-    }
-}
-
-/// `impl $trait for $ty` by the one intrinsic `$intrinsic` on the lanes.
-macro_rules! binary {
-    ($trait:ident, $method:ident, $ty:ident, $intrinsic:ident) => {
-        impl $trait for $ty {
-            type Output = $ty;
-            #[inline(always)]
-            fn $method(self, o: $ty) -> $ty {
-                $ty(unsafe { $intrinsic(self.0, o.0) })
-            }
-        }
-    };
-}
-pub(super) use binary;
 
 binary!(Add, add, F4, _mm256_add_pd);
 binary!(Sub, sub, F4, _mm256_sub_pd);

@@ -7,10 +7,9 @@
 //! instructions of every `unsafe` block below. A [`K8`] is a plain bit mask (what AVX-512
 //! compares give), so its own operations are integer operations; `select` takes `D8`s.
 
-use super::avx2::binary;
-use super::{ExpLanes, Isa, Lanes, Mask, Narrow};
+use super::{ExpLanes, Isa, Lanes, Mask, Narrow, binary, bit_mask_ops, x86_width};
 use std::arch::x86_64::*;
-use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
+use std::ops::{Add, Div, Mul, Neg, Sub};
 
 /// Proof that the CPU has AVX-512F and FMA.
 #[derive(Debug, Clone, Copy)]
@@ -39,90 +38,76 @@ pub struct K8(u8);
 // `D8` or `S16`, which exist only where the CPU has AVX-512F and FMA (module text); the
 // loads and stores touch exactly the arrays they are given.
 
-impl Isa<8> for Avx512 {
-    type F = D8;
-    type H = S16;
-    #[inline(always)]
-    fn splat(self, x: f64) -> D8 {
-        D8(unsafe { _mm512_set1_pd(x) })
-    }
-    #[inline(always)]
-    fn load(self, a: [f64; 8]) -> D8 {
-        D8(unsafe { _mm512_loadu_pd(a.as_ptr()) })
-    }
-    #[inline(always)]
-    fn lanes_f32(self, a: &[glam::Vec4; 2]) -> D8 {
-        D8(unsafe { _mm512_cvtps_pd(_mm256_set_m128(a[1].into(), a[0].into())) })
-    }
-    #[inline(always)]
-    fn none(self) -> K8 {
-        K8(0)
-    }
-    #[inline(always)]
-    fn splat32(self, x: f32) -> S16 {
-        S16(unsafe { _mm512_set1_ps(x) })
-    }
-    #[inline(always)]
-    fn pair32(self, lo: f32, hi: f32) -> S16 {
-        S16(unsafe { _mm512_mask_blend_ps(0xFF00, _mm512_set1_ps(lo), _mm512_set1_ps(hi)) })
-    }
-}
-
-impl Lanes<8> for D8 {
-    type Mask = K8;
-    #[inline(always)]
-    fn to_array(self) -> [f64; 8] {
-        let mut out = [0.0; 8];
-        unsafe { _mm512_storeu_pd(out.as_mut_ptr(), self.0) };
-        out
-    }
-    #[inline(always)]
-    fn fma(self, b: D8, c: D8) -> D8 {
-        D8(unsafe { _mm512_fmadd_pd(self.0, b.0, c.0) })
-    }
-    #[inline(always)]
-    fn sqrt(self) -> D8 {
-        D8(unsafe { _mm512_sqrt_pd(self.0) })
-    }
-    #[inline(always)]
-    fn abs(self) -> D8 {
-        D8(unsafe { _mm512_abs_pd(self.0) })
-    }
-    #[inline(always)]
-    fn copysign(self, sign: D8) -> D8 {
-        unsafe {
-            let bit = _mm512_set1_epi64(i64::MIN);
-            let (x, s) = (_mm512_castpd_si512(self.0), _mm512_castpd_si512(sign.0));
-            D8(_mm512_castsi512_pd(_mm512_or_si512(_mm512_andnot_si512(bit, x), _mm512_and_si512(bit, s))))
+x86_width! {
+    Avx512, 8, f64: D8, mask: K8, f32: S16,
+    pd: [_mm512_set1_pd, _mm512_loadu_pd, _mm512_storeu_pd, _mm512_fmadd_pd, _mm512_sqrt_pd, _mm512_max_pd,
+         _mm512_min_pd, _mm512_cmp_pd_mask],
+    ps: [_mm512_set1_ps, _mm512_fmadd_ps, _mm512_sqrt_ps, _mm512_max_ps, _mm512_min_ps],
+    epi32: [_mm512_set1_epi32, _mm512_sub_epi32, _mm512_add_epi32, _mm512_slli_epi32, _mm512_castps_si512,
+            _mm512_castsi512_ps],
+    isa {
+        #[inline(always)]
+        fn lanes_f32(self, a: &[glam::Vec4; 2]) -> D8 {
+            D8(unsafe { _mm512_cvtps_pd(_mm256_set_m128(a[1].into(), a[0].into())) })
+        }
+        #[inline(always)]
+        fn none(self) -> K8 {
+            K8(0)
+        }
+        #[inline(always)]
+        fn pair32(self, lo: f32, hi: f32) -> S16 {
+            S16(unsafe { _mm512_mask_blend_ps(0xFF00, _mm512_set1_ps(lo), _mm512_set1_ps(hi)) })
         }
     }
-    #[inline(always)]
-    fn max(self, o: D8) -> D8 {
-        D8(unsafe { _mm512_max_pd(self.0, o.0) })
+    lanes {
+        #[inline(always)]
+        fn abs(self) -> D8 {
+            D8(unsafe { _mm512_abs_pd(self.0) })
+        }
+        #[inline(always)]
+        fn copysign(self, sign: D8) -> D8 {
+            unsafe {
+                let bit = _mm512_set1_epi64(i64::MIN);
+                let (x, s) = (_mm512_castpd_si512(self.0), _mm512_castpd_si512(sign.0));
+                D8(_mm512_castsi512_pd(_mm512_or_si512(_mm512_andnot_si512(bit, x), _mm512_and_si512(bit, s))))
+            }
+        }
     }
-    #[inline(always)]
-    fn min(self, o: D8) -> D8 {
-        D8(unsafe { _mm512_min_pd(self.0, o.0) })
-    }
-    #[inline(always)]
-    fn lt(self, o: D8) -> K8 {
-        K8(unsafe { _mm512_cmp_pd_mask::<_CMP_LT_OQ>(self.0, o.0) })
-    }
-    #[inline(always)]
-    fn le(self, o: D8) -> K8 {
-        K8(unsafe { _mm512_cmp_pd_mask::<_CMP_LE_OQ>(self.0, o.0) })
-    }
-    #[inline(always)]
-    fn gt(self, o: D8) -> K8 {
-        K8(unsafe { _mm512_cmp_pd_mask::<_CMP_GT_OQ>(self.0, o.0) })
-    }
-    #[inline(always)]
-    fn eq(self, o: D8) -> K8 {
-        K8(unsafe { _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(self.0, o.0) })
-    }
-    #[inline(always)]
-    fn is_finite(self) -> K8 {
-        self.abs().lt(D8(unsafe { _mm512_set1_pd(f64::INFINITY) }))
+    narrow {
+        #[inline(always)]
+        fn from_halves(lo: D8, hi: D8) -> S16 {
+            unsafe {
+                let (l, h) = (_mm256_castps_pd(_mm512_cvtpd_ps(lo.0)), _mm256_castps_pd(_mm512_cvtpd_ps(hi.0)));
+                S16(_mm512_castpd_ps(_mm512_insertf64x4::<1>(_mm512_castpd256_pd512(l), h)))
+            }
+        }
+        #[inline(always)]
+        fn halves(self) -> (D8, D8) {
+            unsafe {
+                let hi = _mm256_castpd_ps(_mm512_extractf64x4_pd::<1>(_mm512_castps_pd(self.0)));
+                (D8(_mm512_cvtps_pd(_mm512_castps512_ps256(self.0))), D8(_mm512_cvtps_pd(hi)))
+            }
+        }
+        #[inline(always)]
+        fn swap_halves(self) -> S16 {
+            S16(unsafe { _mm512_shuffle_f32x4::<0b01_00_11_10>(self.0, self.0) })
+        }
+        #[inline(always)]
+        fn low_both(self) -> S16 {
+            S16(unsafe { _mm512_shuffle_f32x4::<0b01_00_01_00>(self.0, self.0) })
+        }
+        #[inline(always)]
+        fn high_both(self) -> S16 {
+            S16(unsafe { _mm512_shuffle_f32x4::<0b11_10_11_10>(self.0, self.0) })
+        }
+        #[inline(always)]
+        fn abs(self) -> S16 {
+            S16(unsafe { _mm512_abs_ps(self.0) })
+        }
+        #[inline(always)]
+        fn le_bits(self, o: S16) -> u32 {
+            u32::from(unsafe { _mm512_cmp_ps_mask::<_CMP_LE_OQ>(self.0, o.0) })
+        }
     }
 }
 
@@ -145,78 +130,6 @@ impl Mask<D8> for K8 {
     }
 }
 
-impl Narrow<8, D8> for S16 {
-    #[inline(always)]
-    fn from_halves(lo: D8, hi: D8) -> S16 {
-        unsafe {
-            let (l, h) = (_mm256_castps_pd(_mm512_cvtpd_ps(lo.0)), _mm256_castps_pd(_mm512_cvtpd_ps(hi.0)));
-            S16(_mm512_castpd_ps(_mm512_insertf64x4::<1>(_mm512_castpd256_pd512(l), h)))
-        }
-    }
-    #[inline(always)]
-    fn halves(self) -> (D8, D8) {
-        unsafe {
-            let hi = _mm256_castpd_ps(_mm512_extractf64x4_pd::<1>(_mm512_castps_pd(self.0)));
-            (D8(_mm512_cvtps_pd(_mm512_castps512_ps256(self.0))), D8(_mm512_cvtps_pd(hi)))
-        }
-    }
-    #[inline(always)]
-    fn swap_halves(self) -> S16 {
-        S16(unsafe { _mm512_shuffle_f32x4::<0b01_00_11_10>(self.0, self.0) })
-    }
-    #[inline(always)]
-    fn low_both(self) -> S16 {
-        S16(unsafe { _mm512_shuffle_f32x4::<0b01_00_01_00>(self.0, self.0) })
-    }
-    #[inline(always)]
-    fn high_both(self) -> S16 {
-        S16(unsafe { _mm512_shuffle_f32x4::<0b11_10_11_10>(self.0, self.0) })
-    }
-    #[inline(always)]
-    fn abs(self) -> S16 {
-        S16(unsafe { _mm512_abs_ps(self.0) })
-    }
-    #[inline(always)]
-    fn le_bits(self, o: S16) -> u32 {
-        u32::from(unsafe { _mm512_cmp_ps_mask::<_CMP_LE_OQ>(self.0, o.0) })
-    }
-    #[inline(always)]
-    fn fma(self, b: S16, c: S16) -> S16 {
-        S16(unsafe { _mm512_fmadd_ps(self.0, b.0, c.0) })
-    }
-    #[inline(always)]
-    fn sqrt(self) -> S16 {
-        S16(unsafe { _mm512_sqrt_ps(self.0) })
-    }
-    #[inline(always)]
-    fn exp(self) -> S16 {
-        super::exp_steps(self)
-    }
-}
-
-impl ExpLanes for S16 {
-    #[inline(always)]
-    fn splat_as(self, c: f32) -> S16 {
-        S16(unsafe { _mm512_set1_ps(c) })
-    }
-    #[inline(always)]
-    fn mul_add(self, b: S16, c: S16) -> S16 {
-        Narrow::fma(self, b, c)
-    }
-    #[inline(always)]
-    fn clamp_to(self, lo: f32, hi: f32) -> S16 {
-        unsafe { S16(_mm512_min_ps(_mm512_max_ps(self.0, _mm512_set1_ps(lo)), _mm512_set1_ps(hi))) }
-    }
-    #[inline(always)]
-    fn pow2_of_bits(self) -> S16 {
-        unsafe {
-            let base = _mm512_set1_epi32(super::expf::ROUND32.to_bits() as i32);
-            let bits = _mm512_sub_epi32(_mm512_castps_si512(self.0), base);
-            S16(_mm512_castsi512_ps(_mm512_slli_epi32::<23>(_mm512_add_epi32(bits, _mm512_set1_epi32(127)))))
-        }
-    }
-}
-
 binary!(Add, add, D8, _mm512_add_pd);
 binary!(Sub, sub, D8, _mm512_sub_pd);
 binary!(Mul, mul, D8, _mm512_mul_pd);
@@ -235,26 +148,4 @@ impl Neg for D8 {
     }
 }
 
-impl BitAnd for K8 {
-    type Output = K8;
-    #[inline(always)]
-    fn bitand(self, o: K8) -> K8 {
-        K8(self.0 & o.0)
-    }
-}
-
-impl BitOr for K8 {
-    type Output = K8;
-    #[inline(always)]
-    fn bitor(self, o: K8) -> K8 {
-        K8(self.0 | o.0)
-    }
-}
-
-impl Not for K8 {
-    type Output = K8;
-    #[inline(always)]
-    fn not(self) -> K8 {
-        K8(!self.0)
-    }
-}
+bit_mask_ops!(K8);

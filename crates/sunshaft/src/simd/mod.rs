@@ -179,6 +179,174 @@ pub trait ExpLanes: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output 
     fn pow2_of_bits(self) -> Self;
 }
 
+/// The parts of an x86 width's [`Isa`], [`Lanes`], [`Narrow`] and [`ExpLanes`] impls that
+/// are one intrinsic per operation (the same text for AVX2 and AVX-512, with that width's
+/// intrinsics); the parts whose instructions differ in shape come in the `{ ... }` blocks.
+/// To be expanded in a module whose soundness text covers its `unsafe` blocks (an operand
+/// or the token proves the CPU has the width's features).
+#[cfg(target_arch = "x86_64")]
+macro_rules! x86_width {
+    (
+        $isa:ident, $n:literal, f64: $f:ident, mask: $m:ident, f32: $h:ident,
+        pd: [$set1:ident, $load:ident, $store:ident, $fmadd:ident, $sqrt:ident, $max:ident, $min:ident, $cmp:ident],
+        ps: [$set1s:ident, $fmadds:ident, $sqrts:ident, $maxs:ident, $mins:ident],
+        epi32: [$set1i:ident, $subi:ident, $addi:ident, $slli:ident, $tosi:ident, $fromsi:ident],
+        isa { $($isa_items:tt)* }
+        lanes { $($lanes_items:tt)* }
+        narrow { $($narrow_items:tt)* }
+    ) => {
+        impl Isa<$n> for $isa {
+            type F = $f;
+            type H = $h;
+            #[inline(always)]
+            fn splat(self, x: f64) -> $f {
+                $f(unsafe { $set1(x) })
+            }
+            #[inline(always)]
+            fn load(self, a: [f64; $n]) -> $f {
+                $f(unsafe { $load(a.as_ptr()) })
+            }
+            #[inline(always)]
+            fn splat32(self, x: f32) -> $h {
+                $h(unsafe { $set1s(x) })
+            }
+            $($isa_items)*
+        }
+
+        impl Lanes<$n> for $f {
+            type Mask = $m;
+            #[inline(always)]
+            fn to_array(self) -> [f64; $n] {
+                let mut out = [0.0; $n];
+                unsafe { $store(out.as_mut_ptr(), self.0) };
+                out
+            }
+            #[inline(always)]
+            fn fma(self, b: $f, c: $f) -> $f {
+                $f(unsafe { $fmadd(self.0, b.0, c.0) })
+            }
+            #[inline(always)]
+            fn sqrt(self) -> $f {
+                $f(unsafe { $sqrt(self.0) })
+            }
+            #[inline(always)]
+            fn max(self, o: $f) -> $f {
+                $f(unsafe { $max(self.0, o.0) })
+            }
+            #[inline(always)]
+            fn min(self, o: $f) -> $f {
+                $f(unsafe { $min(self.0, o.0) })
+            }
+            #[inline(always)]
+            fn lt(self, o: $f) -> $m {
+                $m(unsafe { $cmp::<_CMP_LT_OQ>(self.0, o.0) })
+            }
+            #[inline(always)]
+            fn le(self, o: $f) -> $m {
+                $m(unsafe { $cmp::<_CMP_LE_OQ>(self.0, o.0) })
+            }
+            #[inline(always)]
+            fn gt(self, o: $f) -> $m {
+                $m(unsafe { $cmp::<_CMP_GT_OQ>(self.0, o.0) })
+            }
+            #[inline(always)]
+            fn eq(self, o: $f) -> $m {
+                $m(unsafe { $cmp::<_CMP_EQ_OQ>(self.0, o.0) })
+            }
+            #[inline(always)]
+            fn is_finite(self) -> $m {
+                self.abs().lt($f(unsafe { $set1(f64::INFINITY) }))
+            }
+            $($lanes_items)*
+        }
+
+        impl Narrow<$n, $f> for $h {
+            #[inline(always)]
+            fn fma(self, b: $h, c: $h) -> $h {
+                $h(unsafe { $fmadds(self.0, b.0, c.0) })
+            }
+            #[inline(always)]
+            fn sqrt(self) -> $h {
+                $h(unsafe { $sqrts(self.0) })
+            }
+            #[inline(always)]
+            fn exp(self) -> $h {
+                super::exp_steps(self)
+            }
+            $($narrow_items)*
+        }
+
+        impl ExpLanes for $h {
+            #[inline(always)]
+            fn splat_as(self, c: f32) -> $h {
+                $h(unsafe { $set1s(c) })
+            }
+            #[inline(always)]
+            fn mul_add(self, b: $h, c: $h) -> $h {
+                Narrow::fma(self, b, c)
+            }
+            #[inline(always)]
+            fn clamp_to(self, lo: f32, hi: f32) -> $h {
+                $h(unsafe { $mins($maxs(self.0, $set1s(lo)), $set1s(hi)) })
+            }
+            #[inline(always)]
+            fn pow2_of_bits(self) -> $h {
+                unsafe {
+                    let bits = $subi($tosi(self.0), $set1i(super::expf::ROUND32.to_bits() as i32));
+                    $h($fromsi($slli::<23>($addi(bits, $set1i(127)))))
+                }
+            }
+        }
+    };
+}
+#[cfg(target_arch = "x86_64")]
+use x86_width;
+
+/// `impl $trait for $ty` by the one intrinsic `$intrinsic` on the lanes (`$ty` an x86
+/// lane type: see its module's soundness text for the `unsafe`).
+#[cfg(target_arch = "x86_64")]
+macro_rules! binary {
+    ($trait:ident, $method:ident, $ty:ident, $intrinsic:ident) => {
+        impl $trait for $ty {
+            type Output = $ty;
+            #[inline(always)]
+            fn $method(self, o: $ty) -> $ty {
+                $ty(unsafe { $intrinsic(self.0, o.0) })
+            }
+        }
+    };
+}
+#[cfg(target_arch = "x86_64")]
+use binary;
+
+/// `&`, `|` and `!` of a mask type that wraps plain bits (`bool` or an integer).
+macro_rules! bit_mask_ops {
+    ($ty:ident) => {
+        impl std::ops::BitAnd for $ty {
+            type Output = $ty;
+            #[inline(always)]
+            fn bitand(self, o: $ty) -> $ty {
+                $ty(self.0 & o.0)
+            }
+        }
+        impl std::ops::BitOr for $ty {
+            type Output = $ty;
+            #[inline(always)]
+            fn bitor(self, o: $ty) -> $ty {
+                $ty(self.0 | o.0)
+            }
+        }
+        impl std::ops::Not for $ty {
+            type Output = $ty;
+            #[inline(always)]
+            fn not(self) -> $ty {
+                $ty(!self.0)
+            }
+        }
+    };
+}
+use bit_mask_ops;
+
 /// The SIMD path the renderer takes: the widest this CPU has, or the one `SUNSHAFT_SIMD`
 /// asks for.
 #[derive(Debug, Clone, Copy)]

@@ -3,7 +3,7 @@
 //! a ray gets the same bits here as in a lane of [`super::avx2`] or [`super::avx512`].
 
 use super::{ExpLanes, Isa, Lanes, Mask, Narrow};
-use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
+use std::ops::{Add, Div, Mul, Neg, Sub};
 
 /// The token of the one-lane path (every CPU has it).
 #[derive(Debug, Clone, Copy, Default)]
@@ -229,26 +229,4 @@ impl Neg for F1 {
     }
 }
 
-impl BitAnd for M1 {
-    type Output = M1;
-    #[inline(always)]
-    fn bitand(self, o: M1) -> M1 {
-        M1(self.0 & o.0)
-    }
-}
-
-impl BitOr for M1 {
-    type Output = M1;
-    #[inline(always)]
-    fn bitor(self, o: M1) -> M1 {
-        M1(self.0 | o.0)
-    }
-}
-
-impl Not for M1 {
-    type Output = M1;
-    #[inline(always)]
-    fn not(self) -> M1 {
-        M1(!self.0)
-    }
-}
+super::bit_mask_ops!(M1);
