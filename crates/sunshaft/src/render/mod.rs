@@ -30,6 +30,43 @@ use crate::{Error, Result};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+/// What [`Tracer::trace_packet_into`] does with the pieces the kernel valued.
+trait ValuedPieces {
+    /// Takes the valued pieces of `out` that it keeps, counting them in `stats`; returns
+    /// their lanes (the caller hands the others to its sink one by one).
+    fn take<const N: usize>(&mut self, out: &packet::BeamOut<N>, stats: &mut [RayStats; PACKET]) -> u32;
+}
+
+/// Every piece goes to the sink, with its stretch ([`Tracer::trace_packet`]).
+struct EveryPiece;
+
+impl ValuedPieces for EveryPiece {
+    #[inline(always)]
+    fn take<const N: usize>(&mut self, _: &packet::BeamOut<N>, _: &mut [RayStats; PACKET]) -> u32 {
+        0
+    }
+}
+
+/// Valued pieces added into these sums (channel, lane), branch-free (vectorized), with no
+/// call per stretch ([`Tracer::trace_packet_sums`]).
+struct InLanes<'a>(&'a mut [[f64; PACKET]; 3]);
+
+impl ValuedPieces for InLanes<'_> {
+    #[inline(always)]
+    fn take<const N: usize>(&mut self, out: &packet::BeamOut<N>, stats: &mut [RayStats; PACKET]) -> u32 {
+        let valued = out.pieces & out.valued;
+        for (sum, value) in self.0.iter_mut().zip(&out.value) {
+            for (lane, (s, &v)) in sum.iter_mut().zip(value).enumerate() {
+                *s += if valued >> lane & 1 == 1 { v } else { 0.0 };
+            }
+        }
+        for (lane, st) in stats.iter_mut().enumerate().take(N) {
+            st.crossings += u64::from(valued >> lane & 1);
+        }
+        valued
+    }
+}
+
 /// Tile side in pixels.
 pub const TILE: usize = 16;
 
@@ -140,7 +177,7 @@ impl Tracer {
         path: Path,
         sink: impl FnMut(usize, u32, Contribution),
     ) -> [RayStats; PACKET] {
-        self.trace_packet_into(scene, rays, path, sink, None)
+        self.trace_packet_into(scene, rays, path, sink, EveryPiece)
     }
 
     /// The radiance along each of `rays` (the sums of [`Tracer::trace_packet`]'s stretches,
@@ -154,15 +191,15 @@ impl Tracer {
     ) -> ([Rgb; PACKET], [RayStats; PACKET]) {
         let mut sample = [Rgb::ZERO; PACKET];
         let mut sums = [[0.0; PACKET]; 3];
-        let stats = self.trace_packet_into(scene, rays, path, |lane, _, c| sample[lane] += c.value, Some(&mut sums));
+        let stats = self.trace_packet_into(scene, rays, path, |lane, _, c| sample[lane] += c.value, InLanes(&mut sums));
         for (lane, s) in sample.iter_mut().enumerate() {
             *s += Rgb::new(sums[0][lane], sums[1][lane], sums[2][lane]);
         }
         (sample, stats)
     }
 
-    /// [`Tracer::trace_packet`], the kernel's valued stretches added into `sums` (channel,
-    /// lane) where given, instead of passed to `sink` one by one.
+    /// [`Tracer::trace_packet`], the kernel's valued stretches taken by `valued` (added up
+    /// in lanes, or left to `sink` one by one).
     #[inline(always)]
     fn trace_packet_into(
         &mut self,
@@ -170,18 +207,18 @@ impl Tracer {
         rays: &[Ray],
         path: Path,
         sink: impl FnMut(usize, u32, Contribution),
-        sums: Option<&mut [[f64; PACKET]; 3]>,
+        valued: impl ValuedPieces,
     ) -> [RayStats; PACKET] {
         let n = rays.len().min(path.lanes());
         if n == 0 {
             return [RayStats::default(); PACKET];
         }
         match path {
-            Path::Scalar(isa) => self.trace_packets(isa, scene, &rays[..n], sink, sums),
+            Path::Scalar(isa) => self.trace_packets(isa, scene, &rays[..n], sink, valued),
             #[cfg(target_arch = "x86_64")]
-            Path::Avx2(isa) => self.trace_packets(isa, scene, &rays[..n], sink, sums),
+            Path::Avx2(isa) => self.trace_packets(isa, scene, &rays[..n], sink, valued),
             #[cfg(target_arch = "x86_64")]
-            Path::Avx512(isa) => self.trace_packets(isa, scene, &rays[..n], sink, sums),
+            Path::Avx512(isa) => self.trace_packets(isa, scene, &rays[..n], sink, valued),
         }
     }
 
@@ -193,7 +230,7 @@ impl Tracer {
         scene: &Scene,
         rays: &[Ray],
         mut sink: impl FnMut(usize, u32, Contribution),
-        mut sums: Option<&mut [[f64; PACKET]; 3]>,
+        mut valued: impl ValuedPieces,
     ) -> [RayStats; PACKET] {
         let mut stats = [RayStats::default(); PACKET];
         let start_inside = |b: usize| scene.camera_inside.as_ref().map(|v| v[b]);
@@ -214,19 +251,7 @@ impl Tracer {
                 st.beam_tests += u64::from(c.lanes >> lane & 1);
             }
             let mut bits = out.pieces;
-            if let Some(sums) = sums.as_deref_mut() {
-                // Valued pieces: added lane by lane, branch-free (vectorized); the rest below.
-                let valued = out.pieces & out.valued;
-                for (sum, value) in sums.iter_mut().zip(&out.value) {
-                    for (lane, (s, &v)) in sum.iter_mut().zip(value).enumerate() {
-                        *s += if valued >> lane & 1 == 1 { v } else { 0.0 };
-                    }
-                }
-                for (lane, st) in stats.iter_mut().enumerate().take(N) {
-                    st.crossings += u64::from(valued >> lane & 1);
-                }
-                bits &= !valued;
-            }
+            bits &= !valued.take(&out, &mut stats);
             while bits != 0 {
                 let lane = bits.trailing_zeros() as usize;
                 bits &= bits - 1;
