@@ -55,22 +55,27 @@ type MaskOf<const N: usize, I> = <<I as Isa<N>>::F as Lanes<N>>::Mask;
 pub struct BeamOut<const N: usize> {
     /// Lanes (bits) whose ray crosses the beam in one piece, found here.
     pub pieces: u32,
-    /// Lanes (bits) the caller must trace with the scalar path.
+    /// Lanes (bits) the caller must trace with the general path.
     pub slow: u32,
-    /// The piece of each lane in `pieces`: s from s0 to s1, r from r0 to r1.
+    /// Where each lane's piece (a lane in `pieces`) starts in s, the beam's parameter
+    /// (x = Σ λi (Pi + s ti), docs/model.md §3; scene units).
     pub s0: [f64; N],
+    /// Where it ends in s.
     pub s1: [f64; N],
+    /// The distance along the ray (m) at s0.
     pub r0: [f64; N],
+    /// The distance along the ray at s1.
     pub r1: [f64; N],
     /// Its value (red, green, blue) where `valued` has the lane: every piece in the physical
     /// model; in the thesis model those whose bM is small in every channel (eq. 3.6 by its
     /// series), the others are left to `integrate::sweep::thesis_piece`.
     pub value: [[f64; N]; 3],
+    /// Lanes (bits) whose `value` the kernel found.
     pub valued: u32,
 }
 
-/// `[e(0), e(1), e(2)]` for the expression `e` of `i`, written out (no closure, which a
-/// large kernel might leave uninlined).
+/// `[e(0), e(1), e(2)]` for the expression `e` of `i`, written out (no closure: a closure
+/// is compiled without the kernel's CPU features, module text).
 macro_rules! each3 {
     (|$i:ident| $e:expr) => {
         [
