@@ -11,13 +11,14 @@ use toml::{Table, Value};
 /// `"<default scene>"`) at the line and column where the key is written, except for keys that a
 /// `--set` override wrote, which report that override (`--set camera.width=wide`).
 pub(super) struct Ctx<'a> {
-    pub file: &'a str,
+    /// The scene's origin, as errors name it.
+    pub(super) file: &'a str,
     /// Where each key of the file is written.
-    pub spans: &'a Spans,
+    pub(super) spans: &'a Spans,
     /// The dotted keys that `--set` overrides assigned, each with the override's text.
-    pub overridden: &'a [(String, String)],
+    pub(super) overridden: &'a [(String, String)],
     /// Every section's path and valid keys, for the hint "it belongs in another section".
-    pub all_keys: &'a [(&'a str, &'a [&'a str])],
+    pub(super) all_keys: &'a [(&'a str, &'a [&'a str])],
 }
 
 impl Ctx<'_> {
@@ -35,7 +36,7 @@ impl Ctx<'_> {
     }
 
     /// An error at `key`, with the line and column where the file writes it.
-    pub fn err(&self, key: &str, msg: impl Into<String>) -> Error {
+    pub(super) fn err(&self, key: &str, msg: impl Into<String>) -> Error {
         match self.override_of(key) {
             Some(text) => Error::scene(&format!("--set {text}"), key, msg),
             None => Error::scene_at(self.file, self.spans.get(key), key, msg),
@@ -44,7 +45,7 @@ impl Ctx<'_> {
 
     /// An error reported at `key` about several keys: at the first of `involved` that an
     /// override assigned, if any, else at `key` in the file.
-    pub fn err_among(&self, key: &str, involved: &[String], msg: impl Into<String>) -> Error {
+    pub(super) fn err_among(&self, key: &str, involved: &[String], msg: impl Into<String>) -> Error {
         match involved.iter().find_map(|k| self.override_of(k)) {
             Some(text) => Error::scene(&format!("--set {text}"), key, msg),
             None => self.err(key, msg),
@@ -160,7 +161,7 @@ pub(super) struct Section<'a> {
 impl<'a> Section<'a> {
     /// Opens the table `path` (absent = empty: every key takes its default) and rejects any key
     /// not in `known`, suggesting the closest valid one.
-    pub fn new(ctx: &'a Ctx<'a>, path: &str, table: Option<&'a Table>, known: &[&str]) -> Result<Self> {
+    pub(super) fn new(ctx: &'a Ctx<'a>, path: &str, table: Option<&'a Table>, known: &[&str]) -> Result<Self> {
         let section = Section { ctx, path: path.to_string(), table };
         for k in table.into_iter().flat_map(|t| t.keys()) {
             if !known.contains(&k.as_str()) {
@@ -187,32 +188,32 @@ impl<'a> Section<'a> {
     }
 
     /// The full dotted key of `k` in this table.
-    pub fn key(&self, k: &str) -> String {
+    pub(super) fn key(&self, k: &str) -> String {
         if self.path.is_empty() { k.to_string() } else { format!("{}.{k}", self.path) }
     }
 
     /// An error at key `k` of this table.
-    pub fn err(&self, k: &str, msg: impl Into<String>) -> Error {
+    pub(super) fn err(&self, k: &str, msg: impl Into<String>) -> Error {
         self.ctx.err(&self.key(k), msg)
     }
 
     /// The context errors are reported in.
-    pub fn ctx(&self) -> &'a Ctx<'a> {
+    pub(super) fn ctx(&self) -> &'a Ctx<'a> {
         self.ctx
     }
 
     /// The raw value of `k`, if given.
-    pub fn get(&self, k: &str) -> Option<&'a Value> {
+    pub(super) fn get(&self, k: &str) -> Option<&'a Value> {
         self.table.and_then(|t| t.get(k))
     }
 
     /// Whether `k` is given.
-    pub fn has(&self, k: &str) -> bool {
+    pub(super) fn has(&self, k: &str) -> bool {
         self.get(k).is_some()
     }
 
     /// A sub-table `k`, if given; any other type is an error.
-    pub fn table(&self, k: &str) -> Result<Option<&'a Table>> {
+    pub(super) fn table(&self, k: &str) -> Result<Option<&'a Table>> {
         match self.get(k) {
             None => Ok(None),
             Some(Value::Table(t)) => Ok(Some(t)),
@@ -222,7 +223,7 @@ impl<'a> Section<'a> {
 
     /// The tables of an array of tables `[[k]]`, if given (empty if not); any other type is
     /// an error.
-    pub fn tables(&self, k: &str) -> Result<Vec<&'a Table>> {
+    pub(super) fn tables(&self, k: &str) -> Result<Vec<&'a Table>> {
         match self.get(k) {
             None => Ok(Vec::new()),
             Some(Value::Array(items)) => items
@@ -242,7 +243,7 @@ impl<'a> Section<'a> {
     }
 
     /// A number (integers accepted) in `bound`, if given.
-    pub fn opt_float(&self, k: &str, bound: Bound) -> Result<Option<f64>> {
+    pub(super) fn opt_float(&self, k: &str, bound: Bound) -> Result<Option<f64>> {
         let Some(v) = self.get(k) else {
             return Ok(None);
         };
@@ -257,12 +258,12 @@ impl<'a> Section<'a> {
     }
 
     /// A number (integers accepted) in `bound`, or `default`.
-    pub fn float(&self, k: &str, default: f64, bound: Bound) -> Result<f64> {
+    pub(super) fn float(&self, k: &str, default: f64, bound: Bound) -> Result<f64> {
         Ok(self.opt_float(k, bound)?.unwrap_or(default))
     }
 
     /// An integer in `[min, max]`, or `default`. Floats are not accepted.
-    pub fn int(&self, k: &str, default: u64, min: u64, max: u64) -> Result<u64> {
+    pub(super) fn int(&self, k: &str, default: u64, min: u64, max: u64) -> Result<u64> {
         let Some(v) = self.get(k) else {
             return Ok(default);
         };
@@ -285,7 +286,7 @@ impl<'a> Section<'a> {
     }
 
     /// An array of 3 numbers, if given.
-    pub fn opt_vec3(&self, k: &str) -> Result<Option<DVec3>> {
+    pub(super) fn opt_vec3(&self, k: &str) -> Result<Option<DVec3>> {
         let Some(v) = self.get(k) else {
             return Ok(None);
         };
@@ -293,13 +294,13 @@ impl<'a> Section<'a> {
     }
 
     /// An array of 3 numbers, or `default`.
-    pub fn vec3(&self, k: &str, default: DVec3) -> Result<DVec3> {
+    pub(super) fn vec3(&self, k: &str, default: DVec3) -> Result<DVec3> {
         Ok(self.opt_vec3(k)?.unwrap_or(default))
     }
 
     /// An RGB triple with every channel >= 0: an array of 3 numbers, or one number for grey
     /// (`0.05` = `[0.05, 0.05, 0.05]`); or `default`.
-    pub fn rgb(&self, k: &str, default: DVec3) -> Result<DVec3> {
+    pub(super) fn rgb(&self, k: &str, default: DVec3) -> Result<DVec3> {
         let Some(v) = self.get(k) else {
             return Ok(default);
         };
@@ -321,7 +322,7 @@ impl<'a> Section<'a> {
     }
 
     /// A string, if given.
-    pub fn opt_str(&self, k: &str) -> Result<Option<&'a str>> {
+    pub(super) fn opt_str(&self, k: &str) -> Result<Option<&'a str>> {
         match self.get(k) {
             None => Ok(None),
             Some(Value::String(s)) => Ok(Some(s)),
@@ -330,7 +331,7 @@ impl<'a> Section<'a> {
     }
 
     /// One of the named `options` (a string), or `default`.
-    pub fn choice<T: Copy>(&self, k: &str, options: &[(&str, T)], default: T) -> Result<T> {
+    pub(super) fn choice<T: Copy>(&self, k: &str, options: &[(&str, T)], default: T) -> Result<T> {
         let names: Vec<&str> = options.iter().map(|(n, _)| *n).collect();
         let expected = one_of(&names, |n| format!("\"{n}\""));
         let Some(v) = self.get(k) else {

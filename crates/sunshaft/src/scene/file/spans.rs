@@ -12,14 +12,14 @@ use toml::de::{DeTable, DeValue};
 
 /// The positions of the keys of one scene file.
 #[derive(Debug, Default)]
-pub(crate) struct Spans {
+pub(super) struct Spans {
     keys: HashMap<String, Location>,
 }
 
 impl Spans {
     /// The positions of every key in `text`; empty if `text` does not parse (its syntax
     /// error is reported on its own, with its position).
-    pub fn of(text: &str) -> Spans {
+    pub(super) fn of(text: &str) -> Spans {
         let mut spans = Spans::default();
         if let Ok(root) = DeTable::parse(text) {
             let lines = LineIndex::new(text);
@@ -29,7 +29,7 @@ impl Spans {
     }
 
     /// Where `key` (dotted, as in errors) is written, if it is.
-    pub fn get(&self, key: &str) -> Option<Location> {
+    pub(super) fn get(&self, key: &str) -> Option<Location> {
         self.keys.get(key).copied()
     }
 
@@ -59,19 +59,20 @@ impl Spans {
 }
 
 /// Byte offsets of line starts, to turn a byte offset into a line and column.
-pub(crate) struct LineIndex<'a> {
+pub(super) struct LineIndex<'a> {
     text: &'a str,
     starts: Vec<usize>,
 }
 
 impl<'a> LineIndex<'a> {
-    pub fn new(text: &'a str) -> Self {
+    /// The line starts of `text`.
+    pub(super) fn new(text: &'a str) -> Self {
         let starts = std::iter::once(0).chain(text.match_indices('\n').map(|(i, _)| i + 1)).collect();
         LineIndex { text, starts }
     }
 
     /// The line and column (both 1-based; the column counts characters) of byte `offset`.
-    pub fn locate(&self, offset: usize) -> Location {
+    pub(super) fn locate(&self, offset: usize) -> Location {
         let offset = offset.min(self.text.len());
         let line = self.starts.partition_point(|&s| s <= offset).max(1);
         let start = self.starts[line - 1];
