@@ -6,7 +6,9 @@ use std::path::PathBuf;
 /// A 1-based line and column (the column in characters) in a text file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Location {
+    /// The line, from 1.
     pub line: usize,
+    /// The column, from 1, counted in characters (not bytes).
     pub column: usize,
 }
 
@@ -15,20 +17,44 @@ pub struct Location {
 pub enum Error {
     /// Reading or writing a file failed at the operating-system level.
     #[error("{}: {err}", path.display())]
-    Io { path: PathBuf, err: std::io::Error },
+    Io {
+        /// The file or folder the operation was on.
+        path: PathBuf,
+        /// What the operating system reported.
+        err: std::io::Error,
+    },
 
     /// A malformed OBJ file: `path:line: message`.
     #[error("{}:{line}: {msg}", path.display())]
-    Obj { path: PathBuf, line: usize, msg: String },
+    Obj {
+        /// The OBJ file.
+        path: PathBuf,
+        /// The offending line, from 1.
+        line: usize,
+        /// What is wrong with the line.
+        msg: String,
+    },
 
     /// Another malformed input file (a `.chan` camera): `path:line: message`.
     #[error("{}:{line}: {msg}", path.display())]
-    Parse { path: PathBuf, line: usize, msg: String },
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// The offending line, from 1.
+        line: usize,
+        /// What is wrong with the line.
+        msg: String,
+    },
 
     /// A frame of a shot that cannot be rendered, e.g. `frame 12: camera.position ... is
     /// above the water surface` or a missing file of a sequence.
     #[error("frame {frame}: {source}")]
-    Frame { frame: i64, source: Box<Error> },
+    Frame {
+        /// The frame number, as in the shot's frame range.
+        frame: i64,
+        /// What went wrong on that frame.
+        source: Box<Error>,
+    },
 
     /// A scene-file problem at a key, e.g. `scene.toml:7:1: camera.width: expected an
     /// integer`: the file (or `--set KEY=VALUE`), the line and column where the key is written
@@ -36,7 +62,17 @@ pub enum Error {
     /// key) and what is wrong.
     #[error("{origin}{}: {}{msg}", at.map(|l| format!(":{}:{}", l.line, l.column)).unwrap_or_default(),
             if key.is_empty() { String::new() } else { format!("{key}: ") })]
-    Scene { origin: String, at: Option<Location>, key: String, msg: String },
+    Scene {
+        /// The scene file as displayed (`<default scene>` for the built-in one), or the
+        /// `--set KEY=VALUE` override that wrote the key.
+        origin: String,
+        /// Where the key is written in the file; `None` when it is not written there.
+        at: Option<Location>,
+        /// The dotted key, e.g. `camera.width`; empty when the problem is not about one key.
+        key: String,
+        /// What is wrong.
+        msg: String,
+    },
 
     /// A scene that parsed but cannot be rendered (e.g. the camera above the surface).
     #[error("invalid scene: {0}")]
@@ -44,7 +80,12 @@ pub enum Error {
 
     /// Writing an output image failed for a reason other than I/O (e.g. the encoder).
     #[error("{}: {msg}", path.display())]
-    Output { path: PathBuf, msg: String },
+    Output {
+        /// The image being written.
+        path: PathBuf,
+        /// What is wrong.
+        msg: String,
+    },
 }
 
 impl Error {

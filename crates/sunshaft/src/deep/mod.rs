@@ -26,16 +26,22 @@
 /// its light.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Stretch {
+    /// The depth where the ray enters the beam.
     pub z0: f64,
+    /// The depth where the ray leaves the beam (≥ `z0`).
     pub z1: f64,
+    /// The light the stretch adds to the pixel, linear RGB.
     pub rgb: [f64; 3],
 }
 
 /// One deep sample: the light scattered toward the camera between depth `z` and `z_back`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sample {
+    /// The front depth (EXR `Z`).
     pub z: f32,
+    /// The back depth (EXR `ZBack`, ≥ `z`).
     pub z_back: f32,
+    /// The light, linear RGB; a pixel's samples sum to its flat value (to rounding).
     pub rgb: [f32; 3],
 }
 
@@ -51,12 +57,15 @@ pub enum Depth {
 /// How deep images are made: `[deep]` of a scene file.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DeepSettings {
+    /// Which distance a sample's depth is, in scene units. Default [`Depth::Planar`].
     pub z: Depth,
-    /// At most this many samples per pixel; 0 = every elementary interval.
+    /// At most this many samples per pixel; 0 = every elementary interval. Default 8.
     pub max_samples: usize,
     /// Colour (and alpha) as 16-bit half floats (true) or 32-bit floats; depths are always
-    /// 32-bit.
+    /// 32-bit. Default true.
     pub half: bool,
+    /// How the deep image's chunks are compressed. Default
+    /// [`Zips`](crate::output::deep::Compression::Zips).
     pub compression: crate::output::deep::Compression,
 }
 

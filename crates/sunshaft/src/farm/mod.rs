@@ -109,9 +109,11 @@ pub struct Job {
     /// `--set KEY=VALUE` given to every task (the resolved version among them, so that every
     /// task writes the same version).
     pub sets: Vec<String>,
+    /// The frames to render, in the order tasks take them.
     pub frames: Frames,
     /// Bands per frame: 1 renders whole frames, N > 1 renders `--tile I/N` and merges.
     pub tiles: usize,
+    /// What every task asks of the queue.
     pub resources: Resources,
     /// The folder of the tasks' logs, absolute.
     pub logs: PathBuf,
@@ -129,6 +131,7 @@ pub enum Step {
 }
 
 impl Step {
+    /// The step as the job scripts name it: `render` or `merge`.
     pub fn name(self) -> &'static str {
         match self {
             Step::Render => "render",
@@ -141,8 +144,11 @@ impl Step {
 /// 0 .. count − 1 in the array.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Array {
+    /// Which kind of task the array runs.
     pub step: Step,
+    /// Task i of the array is the step's task `offset + i`.
     pub offset: usize,
+    /// How many tasks the array has (at least 1).
     pub count: usize,
 }
 

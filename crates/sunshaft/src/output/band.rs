@@ -26,13 +26,17 @@ use crate::{Error, Result};
 /// Which band of which frame a file holds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Band {
+    /// The frame number (`sunshaftFrame`).
     pub frame: i64,
     /// 1-based, of `count`.
     pub index: usize,
+    /// How many bands the frame is cut into.
     pub count: usize,
     /// The band's first row in the frame.
     pub top: usize,
+    /// The whole frame's width, in pixels (the band's too).
     pub frame_width: usize,
+    /// The whole frame's height, in pixels.
     pub frame_height: usize,
 }
 

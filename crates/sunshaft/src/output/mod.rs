@@ -9,8 +9,11 @@ pub mod png;
 /// A linear-radiance RGB image, row-major, pixel (0,0) at the top-left.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Image {
+    /// Columns, in pixels.
     pub width: usize,
+    /// Rows, in pixels.
     pub height: usize,
+    /// Linear RGB, row after row: pixel (x, y) at `y * width + x`.
     pub pixels: Vec<[f32; 3]>,
 }
 

@@ -16,7 +16,9 @@ use rayon::prelude::*;
 /// of each row one pixel after the other.
 #[derive(Debug, Clone, Default)]
 pub struct DeepRows {
+    /// Per row, each pixel's sample count.
     pub counts: Vec<Vec<u32>>,
+    /// Per row, its pixels' samples, front to back within a pixel.
     pub samples: Vec<Vec<Sample>>,
 }
 

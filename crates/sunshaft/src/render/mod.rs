@@ -89,8 +89,11 @@ pub struct Tracer {
 /// Sums of [`RayStats`] over many rays.
 #[derive(Debug, Default, Clone, Copy, PartialEq)]
 pub struct RayTotals {
+    /// Rays traced.
     pub rays: u64,
+    /// Beams tested (candidates from the finder).
     pub beam_tests: u64,
+    /// Crossed stretches found.
     pub crossings: u64,
     /// Beam tests that the packet kernel left to the scalar path.
     pub handed_over: u64,

@@ -6,16 +6,21 @@ use glam::DVec3;
 /// A prepared camera: an orthonormal basis and the image-plane scale.
 #[derive(Debug, Clone)]
 pub struct Camera {
+    /// The pinhole (m).
     pub position: DVec3,
     forward: DVec3,
     right: DVec3,
     up: DVec3,
     tan_half: f64,
+    /// Image width, in pixels.
     pub width: usize,
+    /// Image height, in pixels.
     pub height: usize,
+    /// No scattering is counted closer than this distance (m) to the camera.
     pub near: f64,
-    /// The far plane's depth along the view axis, if any.
+    /// The far plane's depth along the view axis (m), if any.
     pub far: Option<f64>,
+    /// Samples per pixel, stratified over the pixel; 1 = the pixel centre.
     pub spp: u32,
 }
 

@@ -23,17 +23,23 @@ pub const TAU_CUTOFF: f64 = 10.0;
 /// A scene ready to render.
 #[derive(Debug)]
 pub struct Scene {
+    /// The scene as parsed, lengths in metres.
     pub desc: SceneDesc,
+    /// The camera, prepared from `desc.camera`.
     pub camera: Camera,
+    /// The water and the sun as the integrals need them.
     pub medium: Medium,
+    /// One beam per triangle of the surface mesh, less those skipped (see `warnings`).
     pub beams: Vec<Beam>,
+    /// The finder of the beams a view ray may cross (`render.accel`).
     pub accel: Accel,
+    /// How side crossings are found (`render.intersection`, `render.max_iterations`).
     pub method: SideMethod,
     /// Distance along a view ray beyond which nothing is counted (attenuation cut-off).
     pub r_cutoff: f64,
     /// The surface's highest point: no beam reaches above it, so rays rising past it end.
     pub y_top: f64,
-    /// The height below which the beams were cut off ([`view_floor`]): the floor, or the
+    /// The height below which the beams were cut off (`view_floor`): the floor, or the
     /// lowest point a camera ray reaches. A ray the camera does not shoot (a direction
     /// outside its view) sees no light from below it.
     pub view_floor: Option<f64>,
@@ -46,9 +52,9 @@ pub struct Scene {
     pub warnings: Vec<String>,
     /// Triangles in the mesh.
     pub triangles: usize,
-    /// The surface mesh's extent, and the box holding every beam ([`reach`](super::reach));
-    /// `None` for an empty mesh or no beams.
+    /// The surface mesh's extent ([`reach`](super::reach)); `None` for an empty mesh.
     pub surface_bounds: Option<Bounds>,
+    /// The box holding every beam ([`Bounds::of_beams`]); `None` when there are none.
     pub beam_bounds: Option<Bounds>,
     /// Seconds spent building the beams and the finder (for the benchmarks).
     pub build_seconds: (f64, f64),

@@ -25,7 +25,9 @@ const NEARLY_BLACK: f64 = 1e-4;
 /// An axis-aligned box.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Bounds {
+    /// The lowest corner: the least x, y and z.
     pub min: DVec3,
+    /// The highest corner: the greatest x, y and z.
     pub max: DVec3,
 }
 
@@ -131,9 +133,9 @@ pub fn light_level(scene: &Scene) -> [f64; 3] {
     std::array::from_fn(|c| if m.sigma_t[c] > 0.0 { m.irradiance[c] * ratio[c] } else { 0.0 })
 }
 
-/// If `image` of `scene` is black or nearly so (its brightest pixel below [`NEARLY_BLACK`] of
-/// the [`light_level`]), a warning that says so and gives the likely causes; `None` for an
-/// image with light in it, and where [`unreachable`] already said why before rendering (it
+/// If `image` of `scene` is black or nearly so (its brightest pixel below 10⁻⁴ of the
+/// [`light_level`]), a warning that says so and gives the likely causes; `None` for an
+/// image with light in it, and where [`unreachable()`] already said why before rendering (it
 /// is among the scene's warnings).
 pub fn dark_image(scene: &Scene, image: &Image) -> Option<String> {
     if unreachable(scene).is_some() {

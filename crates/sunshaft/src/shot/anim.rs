@@ -77,6 +77,7 @@ impl Curve3 {
         Some(Curve3([channel(0)?, channel(1)?, channel(2)?]))
     }
 
+    /// The value at `frame`, each channel held outside its keys.
     pub fn at(&self, frame: f64) -> DVec3 {
         DVec3::new(self.0[0].at(frame), self.0[1].at(frame), self.0[2].at(frame))
     }
@@ -85,37 +86,52 @@ impl Curve3 {
 /// One key of the camera: any of its values at a frame.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct CameraKey {
+    /// The frame the key is at (it may be fractional).
     pub frame: f64,
+    /// The pinhole (m); `None`: not keyed here, as for the values below.
     pub position: Option<DVec3>,
+    /// The point the camera aims at (m).
     pub look_at: Option<DVec3>,
+    /// The up direction, not zero (it only has to be off the view axis).
     pub up: Option<DVec3>,
+    /// Full vertical field of view, degrees, in (0, 180).
     pub vertical_fov_deg: Option<f64>,
 }
 
 /// One key of the sun.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct SunKey {
+    /// The frame the key is at (it may be fractional).
     pub frame: f64,
-    /// The unit direction the light travels.
+    /// The unit direction the light travels; `None`: not keyed here, as for `irradiance`.
     pub direction: Option<DVec3>,
+    /// Irradiance on a plane perpendicular to the light, just above the water, linear RGB.
     pub irradiance: Option<DVec3>,
 }
 
 /// The camera's curves; a value no key gives stays at the `[camera]` table's.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CameraTrack {
+    /// The pinhole's curve (m); `None` where no key gives it, as for the curves below.
     pub position: Option<Curve3>,
+    /// The aim point's curve (m).
     pub look_at: Option<Curve3>,
+    /// The up direction's curve, per component (renormalised at each frame).
     pub up: Option<Curve3>,
+    /// The vertical field of view's curve, degrees.
     pub vertical_fov_deg: Option<Curve>,
 }
 
 /// The camera at one frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CameraPose {
+    /// The pinhole (m).
     pub position: DVec3,
+    /// The point the camera aims at (m).
     pub look_at: DVec3,
+    /// The up direction (unit where it is interpolated).
     pub up: DVec3,
+    /// Full vertical field of view, degrees, in (0, 180).
     pub vertical_fov_deg: f64,
 }
 
@@ -149,11 +165,15 @@ impl CameraTrack {
 /// The sun's curves; a value no key gives stays at the `[sun]` table's.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SunTrack {
+    /// The direction's curve, per component (renormalised at each frame); `None` where no
+    /// key gives it, as for `irradiance`.
     pub direction: Option<Curve3>,
+    /// The irradiance's curve, per channel.
     pub irradiance: Option<Curve3>,
 }
 
 impl SunTrack {
+    /// The curves through `keys` (sorted by frame, frames distinct).
     pub fn new(keys: &[SunKey]) -> SunTrack {
         let v3 = |get: fn(&SunKey) -> Option<DVec3>| {
             Curve3::new(&keys.iter().filter_map(|k| Some((k.frame, get(k)?))).collect::<Vec<_>>())

@@ -24,14 +24,19 @@ use std::path::{Path, PathBuf};
 /// `[shot]` as written (see the scene reader for each key's meaning and default).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ShotDesc {
+    /// The frames to render (`shot.frames`, e.g. `1-240`). Default frame 1.
     pub frames: Frames,
+    /// Frames per second: frame N of the built-in ocean is at its `time` + N / fps. Default 24.
     pub fps: f64,
+    /// The asset name in output names (`{asset}`). Default `sunshaft`.
     pub asset: String,
+    /// The version in output names (`{version}`). Default 1.
     pub version: Version,
     /// The EXR name pattern, relative to `base_dir` (the scene file's folder).
     pub output: Pattern,
     /// The deep image's name pattern, if one is written.
     pub deep_output: Option<Pattern>,
+    /// The scene file's folder, which the name patterns are relative to.
     pub base_dir: PathBuf,
     /// Whether a PNG preview goes beside each EXR.
     pub preview: bool,
@@ -40,6 +45,7 @@ pub struct ShotDesc {
 /// `shot.version`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Version {
+    /// This version (≥ 1).
     Number(u32),
     /// One more than the highest that exists.
     Next,
@@ -54,7 +60,12 @@ pub enum CameraAnimation {
     /// `[[camera.keys]]`, sorted by frame (lengths in metres).
     Keys(Vec<CameraKey>),
     /// `camera.chan`, read when the shot is prepared.
-    Chan { path: PathBuf, order: RotationOrder },
+    Chan {
+        /// The `.chan` file, resolved against the scene file's folder.
+        path: PathBuf,
+        /// The order of its rotations (`camera.rotation_order`). Default ZXY (Nuke's).
+        order: RotationOrder,
+    },
 }
 
 /// What the command line changes about a shot.
@@ -74,8 +85,11 @@ pub struct ShotOptions {
 pub struct Shot {
     /// The scene as parsed (its camera and sun are those of frames without keys).
     pub desc: SceneDesc,
+    /// The frames to render: `--frames`, else `shot.frames`, else frame 1.
     pub frames: Frames,
+    /// Frames per second (`shot.fps`; 24 for a scene without `[shot]`).
     pub fps: f64,
+    /// The asset name in output names (`shot.asset`; `sunshaft` for a scene without `[shot]`).
     pub asset: String,
     /// The version (resolved if it was "next").
     pub version: u32,

@@ -28,8 +28,11 @@ pub struct Pattern {
 /// The values a pattern is filled in with.
 #[derive(Debug, Clone, Copy)]
 pub struct Fields<'a> {
+    /// `{asset}`.
     pub asset: &'a str,
+    /// `{version}`.
     pub version: u32,
+    /// `{frame}` (and `####`, `%04d`).
     pub frame: i64,
 }
 

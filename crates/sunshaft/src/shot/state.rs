@@ -16,8 +16,11 @@ use std::path::{Path, PathBuf};
 /// The files one frame (or one band of it) writes.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FrameFiles {
+    /// The EXR (the band's file for a band).
     pub exr: PathBuf,
+    /// The PNG preview, if one is written.
     pub png: Option<PathBuf>,
+    /// The deep image, if one is written.
     pub deep: Option<PathBuf>,
     /// The band, for a band file (`--tile I/N`).
     pub band: Option<Band>,

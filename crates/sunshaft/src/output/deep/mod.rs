@@ -34,6 +34,7 @@ use std::path::{Path, PathBuf};
 /// How deep chunks are compressed (all lossless).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Compression {
+    /// Stored as is.
     None,
     /// Run-length coding of the predicted bytes.
     Rle,
@@ -85,10 +86,15 @@ const CHANNELS: [&str; 6] = ["A", "B", "G", "R", "Z", "ZBack"];
 /// What a finished file holds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct DeepStats {
+    /// The file's size, in bytes.
     pub bytes: u64,
+    /// The samples of all pixels.
     pub samples: u64,
+    /// The fewest samples of a pixel (0 for an image of no pixels).
     pub min_per_pixel: u32,
+    /// The most samples of a pixel (the `maxSamplesPerPixel` attribute).
     pub max_per_pixel: u32,
+    /// The pixels written (width × height).
     pub pixels: u64,
 }
 

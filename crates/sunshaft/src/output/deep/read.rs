@@ -11,14 +11,19 @@ use std::path::Path;
 /// A deep image: per pixel (row-major) its samples.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DeepImage {
+    /// Columns, in pixels.
     pub width: usize,
+    /// Rows, in pixels.
     pub height: usize,
+    /// Whether the colour channels (and A) are 16-bit half floats rather than 32-bit floats.
     pub half: bool,
+    /// How the file's chunks are compressed.
     pub compression: Compression,
     /// The `maxSamplesPerPixel` attribute.
     pub max_samples_per_pixel: i32,
     /// Where each pixel's samples start in `samples` (width·height + 1 entries).
     starts: Vec<usize>,
+    /// Every pixel's samples, one pixel after the other (see [`DeepImage::pixel`]).
     pub samples: Vec<Sample>,
 }
 
