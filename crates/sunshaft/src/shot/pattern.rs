@@ -82,11 +82,6 @@ impl Pattern {
         self.pieces.iter().any(|p| matches!(p, Piece::Frame(_)))
     }
 
-    /// Whether the version appears in the name.
-    pub fn has_version(&self) -> bool {
-        self.pieces.iter().any(|p| matches!(p, Piece::Version(_)))
-    }
-
     /// The name for `fields`.
     pub fn expand(&self, fields: &Fields) -> PathBuf {
         let mut s = String::new();
