@@ -5,8 +5,11 @@
 //! beams it crosses through the [`accel`] structure, and [`integrate`] evaluates the
 //! single-scattering integral on each crossed interval; [`render`] runs tiles in parallel and
 //! [`output`] writes the images. A [`shot`] renders a scene over a range of frames; [`farm`] hands one to a render farm.
+//! Under them all, [`base`] holds the types every stage speaks (colour, ray, interval, the
+//! scene's choices of model, intersection and finder), and imports nothing of the crate.
 
 pub mod accel;
+pub mod base;
 pub mod beam;
 pub mod deep;
 pub mod error;

@@ -9,11 +9,11 @@
 mod common;
 
 use glam::{DMat3, DVec3};
-use sunshaft::beam::intersect::{Ray, SideMethod};
+use sunshaft::base::{Model, Ray, Rgb};
+use sunshaft::beam::intersect::SideMethod;
 use sunshaft::beam::optics::hg_phase;
 use sunshaft::beam::{Beam, BeamSettings, build::make_beam};
 use sunshaft::integrate::{Hint, Medium, Workspace, exp_rgb, physical_integrand, trace_beam, trace_beam_in_r};
-use sunshaft::scene::{Model, Rgb};
 
 fn medium() -> Medium {
     Medium {

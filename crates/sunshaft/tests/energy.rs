@@ -11,11 +11,11 @@
 
 use glam::DVec3;
 use rayon::prelude::*;
-use sunshaft::beam::intersect::{Ray, Scratch, SideMethod, spans};
+use sunshaft::base::{Model, Ray, Rgb};
+use sunshaft::beam::intersect::{Scratch, SideMethod, spans};
 use sunshaft::beam::{BeamSettings, build_beams};
 use sunshaft::integrate::integrate_preimages;
-use sunshaft::scene::{Model, Rgb, WavesDesc};
-use sunshaft::surface::waves::waves_mesh;
+use sunshaft::surface::waves::{WavesDesc, waves_mesh};
 
 #[test]
 fn downward_flux_through_any_plane_equals_the_flux_in() {

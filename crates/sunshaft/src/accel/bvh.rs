@@ -20,8 +20,8 @@
 
 mod packets;
 
+use crate::base::Ray;
 use crate::beam::Beam;
-use crate::beam::intersect::Ray;
 use glam::{DVec3, Vec3A as Vec3, Vec4};
 use rayon::prelude::*;
 

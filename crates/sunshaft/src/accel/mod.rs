@@ -3,9 +3,8 @@
 
 pub mod bvh;
 
+use crate::base::{Accel as AccelKind, Ray};
 use crate::beam::Beam;
-use crate::beam::intersect::Ray;
-use crate::scene::Accel as AccelKind;
 pub use bvh::Bvh;
 use glam::{BVec4A, DVec3, Vec4};
 

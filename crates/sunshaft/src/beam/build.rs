@@ -3,7 +3,7 @@
 
 use super::optics::{fresnel_transmittance, refract};
 use super::{Beam, poly};
-use crate::scene::{Model, Rgb};
+use crate::base::{Model, Rgb};
 use crate::surface::Mesh;
 use glam::DVec3;
 use rayon::prelude::*;
@@ -227,8 +227,8 @@ pub(crate) mod tests {
     }
 
     /// The ray from `from` through `to`, r in [0, 100].
-    pub(crate) fn ray_through(from: DVec3, to: DVec3) -> crate::beam::intersect::Ray {
-        crate::beam::intersect::Ray { origin: from, dir: (to - from).normalize(), r_min: 0.0, r_max: 100.0 }
+    pub(crate) fn ray_through(from: DVec3, to: DVec3) -> crate::base::Ray {
+        crate::base::Ray { origin: from, dir: (to - from).normalize(), r_min: 0.0, r_max: 100.0 }
     }
 
     /// A 1 m beam whose vertex directions converge by `spread` (radians per metre, roughly):

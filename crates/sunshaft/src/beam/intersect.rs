@@ -13,25 +13,8 @@
 //! quadrature can take it apart.
 
 use super::{Beam, poly};
-use crate::scene::Intersection;
+use crate::base::{EndPoint, Intersection, Ray, Span};
 use glam::DVec3;
-
-/// A view ray X(r) = origin + r·dir, |dir| = 1, restricted to r ∈ [r_min, r_max].
-#[derive(Debug, Clone, Copy)]
-pub struct Ray {
-    pub origin: DVec3,
-    pub dir: DVec3,
-    pub r_min: f64,
-    pub r_max: f64,
-}
-
-impl Ray {
-    /// The point at distance r.
-    #[inline]
-    pub fn at(&self, r: f64) -> DVec3 {
-        self.origin + r * self.dir
-    }
-}
 
 /// How side crossings are found.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -50,32 +33,6 @@ impl SideMethod {
             Intersection::Secant => SideMethod::Secant { max_iterations },
         }
     }
-}
-
-/// A stretch [a, b] of the ray inside the beam, with the preimage count constant on it.
-/// `fold_a`/`fold_b` mark an end on the fold surface, where the fluence has a 1/√ peak.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Span {
-    pub a: f64,
-    pub b: f64,
-    pub fold_a: bool,
-    pub fold_b: bool,
-    /// The preimage count at the midpoint, and the s of the first preimage there, if they
-    /// were computed (0 = not known).
-    pub count: usize,
-    pub s_mid: f64,
-    /// Where the stretch's single preimage enters and leaves the beam, when both ends are
-    /// boundary crossings (side, top or bottom) into or out of a stretch with no preimage:
-    /// then the crossing's own (λ, s) is that preimage, and no root needs solving there.
-    pub enter: Option<EndPoint>,
-    pub leave: Option<EndPoint>,
-}
-
-/// A point's beam coordinates (λ, s), known from where the ray crosses the beam boundary.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct EndPoint {
-    pub lambda: [f64; 3],
-    pub s: f64,
 }
 
 /// One place where the preimage count may change.

@@ -13,7 +13,7 @@ pub mod sweep;
 
 pub use build::{BeamBuild, BeamSettings, build_beams};
 
-use crate::scene::Rgb;
+use crate::base::Rgb;
 use glam::DVec3;
 
 /// One caustic volume, with the ray-independent quantities every query needs.

@@ -16,8 +16,8 @@
 //! in one caustic triangle's plane, and a whole chord maps to a sliver of s), the sweep is
 //! ill-conditioned; [`pieces`] says so, and the caller uses the events in r ([`super::intersect`]).
 
-use super::intersect::Ray;
 use super::{Beam, poly};
+use crate::base::Ray;
 use glam::DVec3;
 
 /// Below this |cos| between the ray and the caustic triangles' normal the sweep hands over

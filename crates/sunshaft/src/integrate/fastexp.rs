@@ -5,7 +5,7 @@
 //! Written by hand (Cody–Waite reduction by ln 2 and a Taylor polynomial, as libms do): the
 //! crates that offer a fast exp work on their own SIMD types, not on glam's.
 
-use crate::scene::Rgb;
+use crate::base::Rgb;
 
 /// Per-channel e^v of an RGB triple of exponents v ≤ 0, in f32 SIMD lanes (glam's Vec4):
 /// relative error below 3·10⁻⁷ + |v|·6·10⁻⁸ (the rounding of v to f32; 5·10⁻⁶ at the

@@ -8,11 +8,11 @@ pub mod quadrature;
 pub mod sweep;
 pub mod thesis;
 
-use crate::beam::intersect::{Ray, Scratch, SideMethod, Span, spans};
+use crate::base::{Model, Ray, Rgb, Span};
+use crate::beam::intersect::{Scratch, SideMethod, spans};
 use crate::beam::optics::hg_phase;
 use crate::beam::sweep::{Piece, Sweep, Viewed, edges, pieces_on};
 use crate::beam::{Beam, Preimage};
-use crate::scene::{Model, Rgb};
 
 /// Relative accuracy of each stretch's integral in the physical model. SPEC.md asks for
 /// 0.5% of the exact fluence integral; 0.1% per stretch leaves a margin.

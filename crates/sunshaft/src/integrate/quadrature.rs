@@ -9,8 +9,7 @@
 //! differ by more than `tol` (relative, in any channel) the piece is halved. The 3-point error is far below
 //! that difference, so the result is typically well inside `tol`.
 
-use crate::beam::intersect::Span;
-use crate::scene::Rgb;
+use crate::base::{Rgb, Span};
 use std::f64::consts::PI;
 
 /// Halvings allowed below the whole stretch (at most 2^MAX_DEPTH pieces).

@@ -11,10 +11,9 @@
 use super::fastexp::{exp_lanes, exp_rgb};
 use super::quadrature::integrate_smooth;
 use super::{Medium, PHYSICAL_TOLERANCE, thesis};
+use crate::base::{Ray, Rgb};
 use crate::beam::Beam;
-use crate::beam::intersect::Ray;
 use crate::beam::sweep::{Piece, Sweep};
-use crate::scene::Rgb;
 use glam::Vec4;
 
 /// Where the trapezoid rule is within this fraction of Simpson's rule, Simpson's is taken
@@ -123,9 +122,9 @@ pub fn thesis_piece(beam: &Beam, medium: &Medium, p: &Piece) -> Rgb {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::base::Model;
     use crate::beam::build::tests::{ray_through, tilted_beam};
     use crate::beam::optics::hg_phase;
-    use crate::scene::Model;
     use glam::DVec3;
 
     fn medium() -> Medium {

@@ -4,9 +4,8 @@
 //! linear between the stretch's entry r1 and exit r2.
 
 use super::Medium;
-use crate::beam::intersect::{Ray, Span};
+use crate::base::{Ray, Rgb, Span};
 use crate::beam::{Beam, Preimage};
-use crate::scene::Rgb;
 
 /// Eq. 3.6: Color = ((r2−r1)/M) e^{−b(r1+s1)} [L1(1−e^{−bM}) − (L2−L1)e^{−bM} + (L2−L1)(1−e^{−bM})/(bM)],
 /// M = r2 − r1 + s2 − s1, evaluated per channel in the algebraically equal form

@@ -18,7 +18,7 @@ pub mod deep;
 pub mod packet;
 
 use crate::accel::{PACKET, Query};
-use crate::beam::intersect::Ray;
+use crate::base::Ray;
 use crate::beam::intersect::SideMethod;
 use crate::beam::sweep::Piece;
 use crate::integrate::sweep::thesis_piece;

@@ -37,12 +37,11 @@
 //! without the target features of the function it sits in when that function is generic,
 //! so its lane operations would become calls (5× slower, measured).
 
+use crate::base::{Model, Ray};
 use crate::beam::Beam;
-use crate::beam::intersect::Ray;
 use crate::beam::sweep::{MIN_COS, Viewed};
 use crate::integrate::Medium;
 use crate::integrate::sweep::{PhaseConsts, SIMPSON_ACCEPT};
-use crate::scene::Model;
 #[cfg(target_arch = "x86_64")]
 use crate::simd::{Avx2, Avx512};
 use crate::simd::{Isa, Lanes, Mask, Narrow, Scalar};

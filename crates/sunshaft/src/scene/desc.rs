@@ -2,11 +2,10 @@
 //! value validated (see [`super::file`] for the keys, their meaning, units and defaults).
 //! Nothing here is derived; [`super::Scene::prepare`] precomputes.
 
+pub use crate::base::{Accel, Intersection, Model, Rgb};
+pub use crate::surface::waves::WavesDesc;
 use glam::DVec3;
 use std::path::PathBuf;
-
-/// A linear RGB triple (one value per channel), e.g. an irradiance or a coefficient in 1/m.
-pub type Rgb = DVec3;
 
 /// A whole scene.
 #[derive(Debug, Clone, PartialEq)]
@@ -56,15 +55,6 @@ pub struct SunDesc {
     pub keys: Vec<crate::shot::anim::SunKey>,
 }
 
-/// Which radiometric model integrates a crossed beam interval (SPEC.md, Radiometry).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Model {
-    /// Fresnel, Henyey–Greenstein phase, σa/σs, the exact fluence integrated to 0.5%.
-    Physical,
-    /// The thesis's eq. 3.6, literally.
-    Thesis,
-}
-
 /// `[water]`: the medium.
 #[derive(Debug, Clone, PartialEq)]
 pub struct WaterDesc {
@@ -88,41 +78,6 @@ pub enum SurfaceDesc {
     Waves(WavesDesc),
     /// `[surface.ocean]`: a Tessendorf FFT ocean.
     Ocean(crate::surface::ocean::OceanDesc),
-}
-
-/// `[surface.waves]`: a square grid displaced by a sum of sine waves.
-#[derive(Debug, Clone, PartialEq)]
-pub struct WavesDesc {
-    /// Grid points per side (the mesh has 2·(resolution−1)² triangles).
-    pub resolution: usize,
-    /// Side of the square patch (m), centred on x = z = 0.
-    pub size: f64,
-    /// Root-mean-square height of the surface (m).
-    pub amplitude: f64,
-    /// Dominant wavelength (m).
-    pub wavelength: f64,
-    /// Seed of the wave directions and phases.
-    pub seed: u64,
-}
-
-/// Ray/beam side intersection method (SPEC.md, Intersections).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Intersection {
-    /// Exact roots of quadratics: each beam swept in depth (`beam::sweep`), the side
-    /// crossings as the roots of the edge functions u_k(s); eq. 4.4's f(t) where the sweep is
-    /// ill-conditioned.
-    Exact,
-    /// The thesis's secant iteration on eq. 4.4, with `max_iterations`.
-    Secant,
-}
-
-/// How each ray finds the beams it may cross.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Accel {
-    /// A bounding volume hierarchy over the beams.
-    Bvh,
-    /// Brute force over every beam (the thesis's method; the reference).
-    None,
 }
 
 /// `[render]`: how to render.

@@ -22,10 +22,24 @@
 //! `seed`, so the same description always gives the same waves on every platform.
 
 use super::Mesh;
-use crate::scene::WavesDesc;
 use glam::DVec3;
 use rayon::prelude::*;
 use std::f64::consts::{PI, TAU};
+
+/// `[surface.waves]`: a square grid displaced by a sum of sine waves.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WavesDesc {
+    /// Grid points per side (the mesh has 2·(resolution−1)² triangles).
+    pub resolution: usize,
+    /// Side of the square patch (m), centred on x = z = 0.
+    pub size: f64,
+    /// Root-mean-square height of the surface (m).
+    pub amplitude: f64,
+    /// Dominant wavelength (m).
+    pub wavelength: f64,
+    /// Seed of the wave directions and phases.
+    pub seed: u64,
+}
 
 /// How many sine waves are summed.
 const WAVES: usize = 8;

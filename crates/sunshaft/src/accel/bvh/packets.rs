@@ -5,7 +5,7 @@
 
 use super::{Aabb, Bvh, Diag, Node4, Prim, ray_range, shear_point};
 use crate::accel::{PACKET, PacketCandidate};
-use crate::beam::intersect::Ray;
+use crate::base::Ray;
 use glam::{BVec4A, Vec3A as Vec3, Vec4};
 
 impl Bvh {
