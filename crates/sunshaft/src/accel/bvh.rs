@@ -19,6 +19,7 @@
 //! exist build over triangles or spheres, not over our conservative segment boxes.
 
 mod packets;
+mod slab;
 
 use crate::base::Ray;
 use crate::beam::Beam;
@@ -173,29 +174,25 @@ impl Bvh {
         }
         // The sheared ray: X'(r) = S C + r S w, the same r.
         let o = shear_point(ray.origin, self.shear).as_vec3a();
-        let dir = shear_point(ray.dir, self.shear).as_vec3a();
-        let inv = Vec3::ONE / dir;
-        let diag = Diag::new(o, dir);
+        let inv = Vec3::ONE / shear_point(ray.dir, self.shear).as_vec3a();
         // f32 rounding of the ray: pad the range a little (boxes are already conservative).
         let (t0, t1) = ray_range(ray);
         let (ox, oy, oz) = (Vec4::splat(o.x), Vec4::splat(o.y), Vec4::splat(o.z));
         let (ix, iy, iz) = (Vec4::splat(inv.x), Vec4::splat(inv.y), Vec4::splat(inv.z));
         let (t0, t1) = (Vec4::splat(t0), Vec4::splat(t1));
-        let slab_axis = |lo: Vec4, hi: Vec4, o: Vec4, i: Vec4| {
-            let (a, c) = ((lo - o) * i, (hi - o) * i);
-            (a.min(c), a.max(c))
-        };
+        // The four children in lanes against the one ray.
         let node_test = |node: &Node4| {
-            let (nx, fx) = slab_axis(node.lo[0], node.hi[0], ox, ix);
-            let (ny, fy) = slab_axis(node.lo[1], node.hi[1], oy, iy);
-            let (nz, fz) = slab_axis(node.lo[2], node.hi[2], oz, iz);
+            let (nx, fx) = slab::slab(node.lo[0], node.hi[0], ox, ix);
+            let (ny, fy) = slab::slab(node.lo[1], node.hi[1], oy, iy);
+            let (nz, fz) = slab::slab(node.lo[2], node.hi[2], oz, iz);
             let near = nx.max(ny).max(nz).max(t0);
             let far = fx.min(fy).min(fz).min(t1);
             near.cmple(far).bitmask()
         };
+        let one = slab::BoxRays::one(self, ray);
         self.walk(node_test, |first, count| {
             for p in &self.prims[first..first + count] {
-                if slab(p, o, inv, &diag, t0.x, t1.x) {
+                if one.hits(p) != 0 {
                     hit(p.beam, p.s0, p.s1);
                 }
             }
@@ -363,55 +360,6 @@ fn round_up(v: f64) -> f32 {
     if (f as f64) < v { f.next_up() } else { f }
 }
 
-/// A sheared ray on the diagonal axes x' + z' and x' − z' of [`Prim::diag_lo`]: its origin
-/// and inverse direction there (from the f32 ray, as every box test takes it).
-#[derive(Debug, Clone, Copy)]
-struct Diag {
-    o: [f32; 2],
-    inv: [f32; 2],
-}
-
-impl Diag {
-    #[inline(always)]
-    fn new(o: Vec3, dir: Vec3) -> Diag {
-        Diag { o: [o.x + o.z, o.x - o.z], inv: [1.0 / (dir.x + dir.z), 1.0 / (dir.x - dir.z)] }
-    }
-}
-
-/// SSE's `minps` on one lane: `b` where either is NaN.
-#[inline(always)]
-fn min_ps(a: f32, b: f32) -> f32 {
-    if a < b { a } else { b }
-}
-
-/// SSE's `maxps` on one lane: `b` where either is NaN.
-#[inline(always)]
-fn max_ps(a: f32, b: f32) -> f32 {
-    if a > b { a } else { b }
-}
-
-/// Ray/segment slab test on [t0, t1]: the box in SIMD lanes (glam's Vec3A), then the two
-/// diagonal slabs, in the operations of the SIMD tests ([`packets`]), so that every query
-/// gives every ray the same hits. A NaN from 0·∞ (a ray exactly in a face plane, parallel
-/// to it) may count as a miss on a box face: such a ray is outside the unpadded box, which
-/// holds the geometry, so the test stays conservative; on a diagonal it drops that slab's
-/// bound (`max_ps(NaN, near) = near`).
-#[inline]
-fn slab(p: &Prim, o: Vec3, inv: Vec3, diag: &Diag, t0: f32, t1: f32) -> bool {
-    let b = &p.bounds;
-    let a = (b.lo - o) * inv;
-    let c = (b.hi - o) * inv;
-    let near = a.min(c).max(Vec3::splat(t0));
-    let far = a.max(c).min(Vec3::splat(t1));
-    let (mut near, mut far) = (near.max_element(), far.min_element());
-    for k in 0..2 {
-        let (a, c) = ((p.diag_lo[k] - diag.o[k]) * diag.inv[k], (p.diag_hi[k] - diag.o[k]) * diag.inv[k]);
-        near = max_ps(min_ps(a, c), near);
-        far = min_ps(max_ps(a, c), far);
-    }
-    near <= far
-}
-
 /// The binary hierarchy over `prims` (reordered into leaf order), root first: recursive
 /// median splits on the longest axis of the centroids. The splits move 16-byte items
 /// (centroid and index) rather than the primitives, which are put in order once at the end.
@@ -533,16 +481,11 @@ mod tests {
             let ray = Ray { origin, dir, r_min: 0.0, r_max: 60.0 };
             let mut got = Vec::new();
             bvh.traverse(&ray, |beam, s0, s1| got.push((beam, s0.to_bits(), s1.to_bits())));
-            let (o, dir, t0, t1) = {
-                let o = shear_point(ray.origin, bvh.shear).as_vec3a();
-                let dir = shear_point(ray.dir, bvh.shear).as_vec3a();
-                (o, dir, (ray.r_min as f32) * 0.999 - 1e-3, (ray.r_max as f32) * 1.001 + 1e-3)
-            };
-            let (inv, diag) = (Vec3::ONE / dir, Diag::new(o, dir));
+            let one = slab::BoxRays::one(&bvh, &ray);
             let mut want: Vec<_> = bvh
                 .prims
                 .iter()
-                .filter(|p| slab(p, o, inv, &diag, t0, t1))
+                .filter(|p| one.hits(p) != 0)
                 .map(|p| (p.beam, p.s0.to_bits(), p.s1.to_bits()))
                 .collect();
             got.sort_unstable();

@@ -3,7 +3,8 @@
 //! rays may meet ([`Bvh::frustum`]), and a packet of rays against such a list
 //! ([`Bvh::scan`]). Each ray gets exactly the hits that [`Bvh::traverse`] gives it.
 
-use super::{Aabb, Bvh, Diag, Node4, Prim, ray_range, shear_point};
+use super::slab::BoxRays;
+use super::{Aabb, Bvh, Node4, Prim, ray_range, shear_point};
 use crate::accel::{PACKET, PacketCandidate};
 use crate::base::Ray;
 use glam::{BVec4A, Vec3A as Vec3, Vec4};
@@ -28,13 +29,13 @@ impl Bvh {
             }
             return;
         }
-        let packet = Packet4::new(self, rays, n);
+        let packet = BoxRays::four(self, &rays[..n]);
         let cone = Cone::new(self, rays[..n].iter());
         self.walk(
             |node| cone.test(node),
             |first, count| {
                 for p in &self.prims[first..first + count] {
-                    let rays_in = packet.test(p);
+                    let rays_in = packet.hits(p);
                     if rays_in != 0 {
                         hit(rays_in, p.beam, p.s0, p.s1);
                     }
@@ -105,54 +106,22 @@ impl Bvh {
             // SAFETY: the token proves the CPU has AVX2 and FMA, the features of `scan8`.
             return unsafe { self.scan8(isa, prims, &rays[..n], out) };
         }
-        let four = |g: usize| {
-            let group = &rays[4 * g..n.min(4 * g + 4)];
-            let mut four = [group[0]; 4];
-            four[..group.len()].copy_from_slice(group);
-            Packet4::new(self, &four, group.len())
-        };
+        let four = |g: usize| BoxRays::four(self, &rays[4 * g..n.min(4 * g + 4)]);
         let (lo, hi) = (four(0), if n > 4 { Some(four(1)) } else { None });
-        self.scan_with(prims, out, |p| lo.test(p) | hi.as_ref().map_or(0, |h| h.test(p)) << 4);
+        self.scan_with(prims, out, |p| lo.hits(p) | hi.as_ref().map_or(0, |h| h.hits(p)) << 4);
     }
 
-    /// [`Bvh::scan`] with AVX2: the box test for eight rays in one register per quantity
-    /// (the same f32 operations, lane = ray, as [`Packet4::test`]).
+    /// [`Bvh::scan`] with AVX2: the box test ([`BoxRays::hits`]) for eight rays in one
+    /// register per quantity, lane = ray.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     fn scan8(&self, isa: crate::simd::Avx2, prims: &[u32], rays: &[Ray], out: &mut Vec<PacketCandidate>) {
-        use crate::simd::{Isa, Narrow, avx2::F8};
-        let n = rays.len();
-        let o = shear_point(rays[0].origin, self.shear).as_vec3a();
-        // Per ray: the inverse direction on the axes and on the diagonals, and the range.
-        let mut q = [[0.0f32; 8]; 7];
-        for k in 0..8 {
-            let r = &rays[k.min(n - 1)];
-            let dir = shear_point(r.dir, self.shear).as_vec3a();
-            let (inv, diag, t) = (Vec3::ONE / dir, Diag::new(o, dir), ray_range(r));
-            for (q, x) in q.iter_mut().zip([inv.x, inv.y, inv.z, diag.inv[0], diag.inv[1], t.0, t.1]) {
-                q[k] = x;
-            }
-        }
-        let [ix, iy, iz, ip, im, t0, t1] = q.map(|x| isa.load32(x));
-        let (ox, oy, oz) = (isa.splat32(o.x), isa.splat32(o.y), isa.splat32(o.z));
-        let (op, om) = (isa.splat32(o.x + o.z), isa.splat32(o.x - o.z));
-        let active = (1u32 << n) - 1;
-        self.scan_with(prims, out, |p| {
-            let b = &p.bounds;
-            let axis = |lo: f32, hi: f32, o: F8, i: F8| {
-                let (a, c) = ((isa.splat32(lo) - o) * i, (isa.splat32(hi) - o) * i);
-                (a.min(c).max(t0), a.max(c).min(t1))
-            };
-            let (nx, fx) = axis(b.lo.x, b.hi.x, ox, ix);
-            let (ny, fy) = axis(b.lo.y, b.hi.y, oy, iy);
-            let (nz, fz) = axis(b.lo.z, b.hi.z, oz, iz);
-            let (mut near, mut far) = (nx.max(ny).max(nz), fx.min(fy).min(fz));
-            for (k, (o, i)) in [(op, ip), (om, im)].into_iter().enumerate() {
-                let (a, c) = ((isa.splat32(p.diag_lo[k]) - o) * i, (isa.splat32(p.diag_hi[k]) - o) * i);
-                (near, far) = (a.min(c).max(near), a.max(c).min(far));
-            }
-            near.le_bits(far) & active
-        });
+        let q = super::slab::ray_arrays::<8>(self, rays);
+        // Called here, not through `array::map` (which LLVM left out of line, a call per load).
+        let l = |k: usize| isa.load32(q[k]);
+        let lanes = [l(0), l(1), l(2), l(3), l(4), l(5), l(6), l(7), l(8), l(9), l(10), l(11)];
+        let packet = BoxRays::new(lanes, rays.len());
+        self.scan_with(prims, out, |p| packet.hits(p));
     }
 
     /// The loop of [`Bvh::scan`] with the box test `test` (the lanes, bits 0–7, whose ray
@@ -190,71 +159,6 @@ impl Bvh {
                 }
             }
         }
-    }
-}
-
-/// Four rays from one origin in the hierarchy's frame, lane = ray, for the boxes of
-/// segments.
-struct Packet4 {
-    /// Origin (x, y, z), inverse direction (x, y, z) and range (t0, t1), in lanes.
-    lanes: [Vec4; 8],
-    /// Origin and inverse direction on the two diagonal axes ([`Diag`]), in lanes.
-    diag: [Vec4; 4],
-    /// The lanes (bits) that hold rays.
-    active: u32,
-}
-
-impl Packet4 {
-    /// The first `n` of `rays` (the others repeat the last).
-    #[inline(always)]
-    fn new(bvh: &Bvh, rays: &[Ray; 4], n: usize) -> Self {
-        let o = shear_point(rays[0].origin, bvh.shear).as_vec3a();
-        let dir: [Vec3; 4] = std::array::from_fn(|k| shear_point(rays[k.min(n - 1)].dir, bvh.shear).as_vec3a());
-        let inv = dir.map(|d| Vec3::ONE / d);
-        let t: [(f32, f32); 4] = std::array::from_fn(|k| ray_range(&rays[k.min(n - 1)]));
-        let d = dir.map(|dir| Diag::new(o, dir));
-        let lanes = |f: &dyn Fn(usize) -> f32| Vec4::new(f(0), f(1), f(2), f(3));
-        Packet4 {
-            lanes: [
-                Vec4::splat(o.x),
-                Vec4::splat(o.y),
-                Vec4::splat(o.z),
-                lanes(&|k| inv[k].x),
-                lanes(&|k| inv[k].y),
-                lanes(&|k| inv[k].z),
-                lanes(&|k| t[k].0),
-                lanes(&|k| t[k].1),
-            ],
-            diag: [
-                Vec4::splat(d[0].o[0]),
-                Vec4::splat(d[0].o[1]),
-                Vec4::new(d[0].inv[0], d[1].inv[0], d[2].inv[0], d[3].inv[0]),
-                Vec4::new(d[0].inv[1], d[1].inv[1], d[2].inv[1], d[3].inv[1]),
-            ],
-            active: (1u32 << n) - 1,
-        }
-    }
-
-    /// The rays (bits) that pass through `b`: the parent module's `slab` for each, the same
-    /// operations, lane = ray (so the same answers).
-    #[inline(always)]
-    fn test(&self, p: &Prim) -> u32 {
-        let b = &p.bounds;
-        let [ox, oy, oz, ix, iy, iz, t0, t1] = self.lanes;
-        let axis = |lo: f32, hi: f32, o: Vec4, i: Vec4| {
-            let (a, c) = ((Vec4::splat(lo) - o) * i, (Vec4::splat(hi) - o) * i);
-            (a.min(c).max(t0), a.max(c).min(t1))
-        };
-        let (nx, fx) = axis(b.lo.x, b.hi.x, ox, ix);
-        let (ny, fy) = axis(b.lo.y, b.hi.y, oy, iy);
-        let (nz, fz) = axis(b.lo.z, b.hi.z, oz, iz);
-        let (mut near, mut far) = (nx.max(ny).max(nz), fx.min(fy).min(fz));
-        let [op, om, ip, im] = self.diag;
-        for (k, (o, i)) in [(op, ip), (om, im)].into_iter().enumerate() {
-            let (a, c) = ((Vec4::splat(p.diag_lo[k]) - o) * i, (Vec4::splat(p.diag_hi[k]) - o) * i);
-            (near, far) = (a.min(c).max(near), a.max(c).min(far));
-        }
-        near.cmple(far).bitmask() & self.active
     }
 }
 
