@@ -54,6 +54,19 @@ pub const PACKET: usize = 8;
 /// renders 320×180 6% faster and 960×540 as fast.
 pub const MAX_TILE_LIST: usize = 4096;
 
+/// Which boxes [`Accel::candidates_packet`] tests: one value, so that a block's list is
+/// never used outside its tile's.
+#[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
+enum Scope {
+    /// No list (none begun, or the tile's was too long): the packets walk the hierarchy.
+    #[default]
+    Walk,
+    /// The tile's list ([`Accel::begin_tile`]).
+    Tile,
+    /// The block's list, narrowed from the tile's ([`Accel::begin_block`]).
+    Block,
+}
+
 /// Per-thread query state: the beams found so far for the current ray (or rays).
 #[derive(Debug, Default)]
 pub struct Query {
@@ -65,10 +78,10 @@ pub struct Query {
     hits4: Vec<PacketCandidate>,
     /// The segment boxes that the rays of the current tile may meet ([`Accel::begin_tile`]).
     tile: Vec<u32>,
-    in_tile: bool,
     /// The boxes of `tile` that the rays of the current block may meet ([`Accel::begin_block`]).
     block: Vec<u32>,
-    in_block: bool,
+    /// Which of the lists the packets scan, if any.
+    scope: Scope,
 }
 
 impl Query {
@@ -136,22 +149,23 @@ impl Accel {
     /// all for every packet costs more than the walk; above [`MAX_TILE_LIST`] boxes the
     /// packets walk the hierarchy.
     pub fn begin_tile(&self, rays: &[Ray], q: &mut Query) {
-        q.in_tile = match self {
+        q.scope = match self {
             Accel::Bvh(bvh) => {
                 let listed = bvh.frustum(rays, &mut q.tile, MAX_TILE_LIST) && q.tile.len() <= MAX_TILE_LIST;
                 if listed {
                     bvh.sort_by_beam(&mut q.tile);
+                    Scope::Tile
+                } else {
+                    Scope::Walk
                 }
-                listed
             }
-            Accel::None(_) => false,
+            Accel::None(_) => Scope::Walk,
         };
     }
 
     /// Ends [`Accel::begin_tile`]: packets walk the hierarchy again.
     pub fn end_tile(&self, q: &mut Query) {
-        q.in_tile = false;
-        q.in_block = false;
+        q.scope = Scope::Walk;
     }
 
     /// Within a tile's list ([`Accel::begin_tile`]), narrows it to the boxes that some of
@@ -159,18 +173,19 @@ impl Accel {
     /// packets among `rays`: each then scans fewer boxes (and finds the same candidates).
     /// Nothing changes where the tile has no list.
     pub fn begin_block(&self, rays: &[Ray], q: &mut Query) {
-        q.in_block = match self {
-            Accel::Bvh(bvh) if q.in_tile => {
-                bvh.narrow(&q.tile, rays, &mut q.block);
-                true
-            }
-            _ => false,
-        };
+        if let Accel::Bvh(bvh) = self
+            && q.scope != Scope::Walk
+        {
+            bvh.narrow(&q.tile, rays, &mut q.block);
+            q.scope = Scope::Block;
+        }
     }
 
     /// Ends [`Accel::begin_block`]: packets scan the tile's list again.
     pub fn end_block(&self, q: &mut Query) {
-        q.in_block = false;
+        if q.scope == Scope::Block {
+            q.scope = Scope::Tile;
+        }
     }
 
     /// The beams that `rays` (1 to [`PACKET`], from one origin) may cross, without
@@ -194,8 +209,8 @@ impl Accel {
                 let (s_lo, s_hi) = ([lo0, lo1], [hi0, hi1]);
                 q.hits4.extend((0..*count as u32).map(|beam| PacketCandidate { beam, lanes, s_lo, s_hi }))
             }
-            Accel::Bvh(bvh) if q.in_block => bvh.scan(&q.block, &rays[..n], &mut q.hits4),
-            Accel::Bvh(bvh) if q.in_tile => bvh.scan(&q.tile, &rays[..n], &mut q.hits4),
+            Accel::Bvh(bvh) if q.scope == Scope::Block => bvh.scan(&q.block, &rays[..n], &mut q.hits4),
+            Accel::Bvh(bvh) if q.scope == Scope::Tile => bvh.scan(&q.tile, &rays[..n], &mut q.hits4),
             Accel::Bvh(bvh) => {
                 let id = q.next_id(bvh.beam_count());
                 let (stamp, slot, hits) = (&mut q.stamp, &mut q.slot, &mut q.hits4);
