@@ -68,7 +68,7 @@ impl BoxLanes for Vec4 {
 impl BoxLanes for crate::simd::avx2::F8 {
     #[inline(always)]
     fn splat_as(self, x: f32) -> Self {
-        Self::splat_as(self, x)
+        crate::simd::ExpLanes::splat_as(self, x)
     }
     #[inline(always)]
     fn min(self, o: Self) -> Self {
