@@ -67,7 +67,7 @@ pub struct EndPoint {
     pub s: f64,
 }
 
-/// Which radiometric model integrates a crossed beam interval (SPEC.md, Radiometry).
+/// Which radiometric model integrates a crossed beam interval (docs/model.md §4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Model {
     /// Fresnel, Henyey–Greenstein phase, σa/σs, the exact fluence integrated to 0.5%.
@@ -76,7 +76,7 @@ pub enum Model {
     Thesis,
 }
 
-/// Ray/beam side intersection method (SPEC.md, Intersections).
+/// Ray/beam side intersection method (docs/model.md §6).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Intersection {
     /// Exact roots of quadratics: each beam swept in depth (`beam::sweep`), the side

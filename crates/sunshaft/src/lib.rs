@@ -1,4 +1,4 @@
-//! sunshaft: underwater god rays by beam tracing (Ilango 2014, with the model of SPEC.md).
+//! sunshaft: underwater god rays by beam tracing (Ilango 2014, with the model of docs/model.md).
 //!
 //! The pipeline: a [`scene`] file is parsed into plain data, validated and prepared; the
 //! [`surface`] mesh refracts the sun into one [`beam`] per triangle; each view ray finds the

@@ -1,4 +1,4 @@
-//! Energy conservation (SPEC.md, Radiometry): without attenuation, the downward irradiance
+//! Energy conservation (docs/model.md §4): without attenuation, the downward irradiance
 //! below a wavy patch, summed over all beams (φ·(d̂·−ŷ)) and integrated over a horizontal
 //! plane wide enough to hold every beam's footprint, equals ΣΦ, the flux that entered all
 //! beams at the surface — at depths above, among and past the first foci.

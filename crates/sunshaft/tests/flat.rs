@@ -1,4 +1,4 @@
-//! The flat-surface closed form (SPEC.md, Radiometry).
+//! The flat-surface closed form (docs/model.md §4).
 //!
 //! Derivation. Under a flat surface every beam has the same refracted direction t (unit), so
 //! A_c(s) = A_s, d = t, |d| = 1 and the fluence is the same everywhere:

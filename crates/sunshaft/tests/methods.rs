@@ -62,7 +62,7 @@ fn bvh_equals_brute_force() {
 /// `exact` sweeps each beam in depth (one smooth integral in s per preimage branch);
 /// `secant` finds the thesis's events along r and integrates in r, fold peaks and all: two
 /// independent computations of one image. The physical model's quadratures are each good
-/// to 0.1% per stretch (SPEC.md asks 0.5%); the thesis model's eq. 3.6 between the same
+/// to 0.1% per stretch (docs/model.md §4 asks 0.5%); the thesis model's eq. 3.6 between the same
 /// branch ends agrees to rounding.
 #[test]
 fn sweep_in_depth_agrees_with_events_in_r() {

@@ -8,7 +8,7 @@ use crate::surface::Mesh;
 use glam::DVec3;
 use rayon::prelude::*;
 
-/// What beam building needs from the scene (prepared, SPEC.md units).
+/// What beam building needs from the scene (prepared, docs/model.md §1 units).
 #[derive(Debug, Clone)]
 pub struct BeamSettings {
     /// Unit direction the sunlight travels (y < 0).
@@ -85,8 +85,8 @@ fn duplicate_triangles(mesh: &Mesh) -> Vec<bool> {
     duplicate
 }
 
-/// Refracts the sun at every vertex and builds one beam per triangle (SPEC.md, Beams and
-/// Radiometry). Normals facing away from the sun are flipped first (SPEC.md, Inputs).
+/// Refracts the sun at every vertex and builds one beam per triangle (docs/model.md §3 and
+/// §4). Normals facing away from the sun are flipped first (docs/model.md §2).
 pub fn build_beams(mesh: &Mesh, settings: &BeamSettings) -> BeamBuild {
     let omega = settings.sun_direction;
     let eta = 1.0 / settings.ior;

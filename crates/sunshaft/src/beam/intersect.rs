@@ -1,4 +1,4 @@
-//! Ray/beam crossings as events along the ray (SPEC.md, Intersections; the thesis's §4): the
+//! Ray/beam crossings as events along the ray (docs/model.md §6; the thesis's §4): the
 //! path of `intersection = "secant"`, and of `"exact"` where the sweep in depth
 //! ([`super::sweep`]) is ill-conditioned; the tests hold the two against each other.
 //!
@@ -297,7 +297,7 @@ fn box_hit(ray: &Ray, (lo, hi): (DVec3, DVec3)) -> bool {
 /// Crossings of the fold surface. For each s the ray meets the plane of the caustic
 /// triangle at one r: the beam cubic at X(r) is h(s) = H(s) + r G(s) with
 /// H(s) = (C − P0 − s t0)·(e1×e2)(s) and G(s) = w·(e1×e2)(s), so r(s) = −H/G. The fold is
-/// where two preimages merge, dr/ds = 0, i.e. the quartic H'G − HG' = 0 (SPEC.md: the
+/// where two preimages merge, dr/ds = 0, i.e. the quartic H'G − HG' = 0 (docs/model.md: the
 /// Jacobian J = −∂h/∂s vanishes there). Roots whose λ lies in the triangle are fold events.
 fn fold_crossings(beam: &Beam, ray: &Ray, ev: &mut Vec<Event>) {
     let c = &beam.c;

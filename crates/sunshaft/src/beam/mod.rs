@@ -1,5 +1,5 @@
 //! Beams: every surface triangle refracts the sun into a caustic volume (the thesis's §3,
-//! SPEC.md "Beams"). A beam is the set of points
+//! docs/model.md §3). A beam is the set of points
 //! x(λ, s) = Σ λ_i (P_i + s t_i), λ barycentric, 0 ≤ s ≤ s_max,
 //! with the refracted unit directions t_i at the vertices. This module builds beams
 //! ([`build`]), and maps a point back to its preimages (λ, s) ([`Beam::preimages`]); the
@@ -31,7 +31,7 @@ pub struct Beam {
     pub c: [DVec3; 3],
     /// |c0|, |c1|, |c2|: |e1(s) × e2(s)| ≤ |c0| + s|c1| + s²|c2| for s ≥ 0.
     pub c_len: [f64; 3],
-    /// Flux Φ into the beam (model "physical": E·T·max(0, −A_s·ω), SPEC.md Radiometry).
+    /// Flux Φ into the beam (model "physical": E·T·max(0, −A_s·ω), docs/model.md §4).
     pub flux: Rgb,
     /// |A_s|, the specular triangle's plain area (model "thesis").
     pub area: f64,
@@ -67,7 +67,7 @@ pub struct Preimage {
 }
 
 impl Preimage {
-    /// Fluence rate per unit flux, φ/Φ = 1/|A_c·d̂| = 2|d|/|J| (SPEC.md, Radiometry).
+    /// Fluence rate per unit flux, φ/Φ = 1/|A_c·d̂| = 2|d|/|J| (docs/model.md §4).
     pub fn fluence_per_flux(&self) -> f64 {
         2.0 * self.d.length() / self.jac.abs()
     }
@@ -104,7 +104,7 @@ impl Beam {
         (0..3).map(|i| lambda[i] * (self.p[i] + s * self.t[i])).sum()
     }
 
-    /// Coefficients of the beam cubic at x (SPEC.md, Beams):
+    /// Coefficients of the beam cubic at x (docs/model.md §3):
     /// h(s) = (x − P0 − s t0) · ((E1 + s F1) × (E2 + s F2)) = Σ a_k s^k.
     #[inline]
     pub fn cubic(&self, x: DVec3) -> [f64; 4] {
@@ -161,7 +161,7 @@ impl Beam {
     /// cubic whose λ lies in the triangle. Past a focus there can be up to three.
     pub fn preimages(&self, x: DVec3) -> Preimages {
         let c = self.cubic(x);
-        // Newton from the root of the cubic's linear part, deflated (SPEC.md, Beams); the
+        // Newton from the root of the cubic's linear part, deflated (docs/model.md §3); the
         // bracketing solver if Newton does not converge.
         let guess = if c[1] != 0.0 { (-c[0] / c[1]).clamp(-self.s_max, 2.0 * self.s_max) } else { 0.0 };
         let roots =

@@ -5,7 +5,7 @@ use glam::DVec3;
 use std::f64::consts::PI;
 
 /// Refracts the unit direction `omega` at a surface with unit normal `n` facing the
-/// incoming light (n·ω < 0), with `eta` = n_air / n_water (SPEC.md, Beams; the thesis's
+/// incoming light (n·ω < 0), with `eta` = n_air / n_water (docs/model.md §3; the thesis's
 /// eq. 3.2 in its standard vector form):
 /// t = η ω + (η c − sqrt(1 − η²(1 − c²))) n, c = −n·ω.
 /// Returns `None` on total internal reflection (impossible for air → water).
@@ -20,7 +20,7 @@ pub fn refract(omega: DVec3, n: DVec3, eta: f64) -> Option<DVec3> {
 
 /// Unpolarised Fresnel transmittance from air into a medium of index `ior`, for the cosine
 /// `cos_i` of the angle of incidence: T = 1 − (R_s + R_p)/2 with the exact Fresnel
-/// equations (SPEC.md, Radiometry: Φ = E·T·…).
+/// equations (docs/model.md §4: Φ = E·T·…).
 pub fn fresnel_transmittance(cos_i: f64, ior: f64) -> f64 {
     let cos_i = cos_i.clamp(0.0, 1.0);
     let sin_t2 = (1.0 - cos_i * cos_i) / (ior * ior);
@@ -34,7 +34,7 @@ pub fn fresnel_transmittance(cos_i: f64, ior: f64) -> f64 {
 }
 
 /// The normalised Henyey–Greenstein phase function (1/sr) for the cosine of the scattering
-/// angle: p = (1 − g²) / (4π (1 + g² − 2g cosθ)^{3/2}); 1/4π when g = 0 (SPEC.md, Radiometry).
+/// angle: p = (1 − g²) / (4π (1 + g² − 2g cosθ)^{3/2}); 1/4π when g = 0 (docs/model.md §4).
 pub fn hg_phase(cos_theta: f64, g: f64) -> f64 {
     let denom = 1.0 + g * g - 2.0 * g * cos_theta;
     (1.0 - g * g) / (4.0 * PI * denom * denom.sqrt())

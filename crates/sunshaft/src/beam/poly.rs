@@ -1,6 +1,6 @@
 //! Real roots of low-degree polynomials on an interval.
 //!
-//! The beam cubic of SPEC.md (Beams) has tiny leading coefficients (they scale with the
+//! The beam cubic of docs/model.md §3 has tiny leading coefficients (they scale with the
 //! spread of the refracted directions), so dividing by the leading coefficient, as the
 //! textbook closed forms do, loses everything. Instead, roots are bracketed between the
 //! critical points (the roots of the derivative, found recursively) and polished by a
@@ -255,7 +255,7 @@ fn bracketed(c: &[f64], mut a: f64, fa: f64, mut b: f64, fb: f64, out: &mut Root
     out.push(x);
 }
 
-/// All real roots of the cubic c0 + c1 x + c2 x² + c3 x³ in [lo, hi] by the method SPEC.md
+/// All real roots of the cubic c0 + c1 x + c2 x² + c3 x³ in [lo, hi] by the method docs/model.md
 /// recommends for the beam cubic: Newton's iteration from `guess` (for the beam, the root of
 /// the cubic's linear part), then deflation to a quadratic, whose roots are polished on the
 /// cubic. `None` if Newton does not converge; the caller then uses [`roots_in`].

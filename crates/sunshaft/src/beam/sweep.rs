@@ -1,4 +1,4 @@
-//! Ray/beam crossings swept in depth (SPEC.md, Intersections): the default, and the fast way.
+//! Ray/beam crossings swept in depth (docs/model.md §6): the default, and the fast way.
 //!
 //! For each s the ray's line X(r) = C + r w meets the plane of the caustic triangle T(s) at
 //! r(s) = −H(s)/G(s), with H(s) = (C − P0 − s t0)·(e1×e2)(s) (the beam cubic at C) and

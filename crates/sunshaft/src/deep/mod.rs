@@ -1,5 +1,5 @@
 //! Deep pixels: the light a pixel's rays scatter toward the camera, kept where along the
-//! view it comes from, for deep compositing (SPEC.md, Outputs; OpenEXR 2.0 deep samples).
+//! view it comes from, for deep compositing (docs/model.md §8; OpenEXR 2.0 deep samples).
 //!
 //! A pixel's rays cross many beams, and the crossed stretches overlap in depth (beams of
 //! neighbouring triangles). They become samples in two steps:

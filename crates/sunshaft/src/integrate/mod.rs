@@ -1,4 +1,4 @@
-//! The single-scattering integral along each crossed beam stretch (SPEC.md, Radiometry):
+//! The single-scattering integral along each crossed beam stretch (docs/model.md §4):
 //! the `physical` model integrates the exact fluence, over s on the pieces of the sweep in
 //! depth ([`sweep`]) or over r on the stretches between events ([`quadrature`]); the `thesis`
 //! model is the thesis's eq. 3.6 ([`thesis`]). [`trace_beam`] chooses the path.
@@ -14,7 +14,7 @@ use crate::beam::optics::hg_phase;
 use crate::beam::sweep::{Piece, Sweep, Viewed, edges, pieces_on};
 use crate::beam::{Beam, Preimage};
 
-/// Relative accuracy of each stretch's integral in the physical model. SPEC.md asks for
+/// Relative accuracy of each stretch's integral in the physical model. docs/model.md §4 asks for
 /// 0.5% of the exact fluence integral; 0.1% per stretch leaves a margin.
 pub const PHYSICAL_TOLERANCE: f64 = 1e-3;
 
@@ -183,7 +183,7 @@ pub fn integrate_preimages(beam: &Beam, ray: &Ray, span: &Span, tol: f64, f: imp
 /// a chord across a beam (the brute-force tests bound it).
 const SIMPSON_ACCEPT: f64 = 0.01;
 
-/// The physical model's radiance from one stretch (SPEC.md, Radiometry):
+/// The physical model's radiance from one stretch (docs/model.md §4):
 /// L = ∫ σs p(d̂·(−w)) φ(X(r)) exp(−σt (r + ℓ)) dr, φ = Φ/|A_c·d̂|, ℓ = s|d|.
 ///
 /// A chord that enters and leaves the beam through its boundary with one preimage (most

@@ -3,7 +3,7 @@
 //!
 //! On a piece, the ray point at depth s is X(r(s)) with barycentric λ(s) = u(s)/G(s), so
 //! ∫ Σ_preimages f dr = ∫ f |dr/ds| ds over the piece, and for the physical model
-//! (SPEC.md, Radiometry) f = σs p(d̂·(−w)) φ exp(−σt (r + s|d|)) with φ = Φ/|A_c·d̂| = 2Φ|d|/|J|
+//! (docs/model.md §4) f = σs p(d̂·(−w)) φ exp(−σt (r + s|d|)) with φ = Φ/|A_c·d̂| = 2Φ|d|/|J|
 //! and |dr/ds| = |J/G|: the integrand in s is
 //! σs p(d̂·(−w)) · 2Φ|d|/|G(s)| · exp(−σt (r(s) + s|d|)),
 //! smooth on the whole piece, folds included (J, which vanishes there, cancels).

@@ -1,7 +1,7 @@
 //! OpenEXR output: the linear radiance as 32-bit float RGBA, the format for compositing.
 //!
 //! Alpha is 0 everywhere: the god rays are additive light, not a cover over what lies behind
-//! them (SPEC.md: deep samples have A = 0, so that flattening the deep image gives the flat one).
+//! them (docs/model.md §8: deep samples have A = 0, so that flattening the deep image gives the flat one).
 
 use std::fs::File;
 use std::io::BufReader;
@@ -17,7 +17,7 @@ use super::atomic::write_atomic;
 use crate::{Error, Result};
 
 /// Writes `image` as an OpenEXR scanline file with channels R, G, B, A as 32-bit float, linear,
-/// A = 0 everywhere (the god rays are additive light; SPEC.md says deep samples have A = 0 so
+/// A = 0 everywhere (the god rays are additive light; docs/model.md §8 says deep samples have A = 0 so
 /// that flattening the deep image gives the flat one). Lossless PIZ compression (scanlines,
 /// 32 per block): on the production frame's 1920×1080 it writes 19.5 MB in 0.30 s where ZIP
 /// (16 lines) writes 23.7 MB in 0.42 s on 2 cores (BENCHMARKS.md); every OpenEXR reader

@@ -1,4 +1,4 @@
-//! The pinhole camera (SPEC.md, Inputs).
+//! The pinhole camera (docs/model.md §2).
 
 use super::CameraDesc;
 use glam::DVec3;
@@ -51,7 +51,7 @@ impl Camera {
 
     /// The unit direction through pixel (i, j) at sub-pixel offset (a, b) ∈ [0,1)²: the
     /// image-plane point x = (2(i+a)/W − 1)·tan(fov/2)·W/H, y = (1 − 2(j+b)/H)·tan(fov/2)
-    /// at distance 1 (SPEC.md, Inputs; pixel (0,0) is the top-left).
+    /// at distance 1 (docs/model.md §2; pixel (0,0) is the top-left).
     pub fn direction(&self, i: usize, j: usize, a: f64, b: f64) -> DVec3 {
         let (w, h) = (self.width as f64, self.height as f64);
         let x = (2.0 * (i as f64 + a) / w - 1.0) * self.tan_half * w / h;

@@ -26,7 +26,7 @@ pub struct SceneDesc {
     pub deep: crate::deep::DeepSettings,
 }
 
-/// `[camera]`: a pinhole camera under water (SPEC.md, Inputs).
+/// `[camera]`: a pinhole camera under water (docs/model.md §2).
 #[derive(Debug, Clone, PartialEq)]
 pub struct CameraDesc {
     pub position: DVec3,

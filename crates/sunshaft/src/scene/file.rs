@@ -7,7 +7,7 @@
 //! mean `vertical_fov_deg`?)`) and say which range a value is out of.
 //!
 //! Each key is documented below where it is read (meaning, units, default) and, as a complete
-//! commented scene file, in [`EXAMPLE_SCENE`]. Conventions (SPEC.md): y up, the water below
+//! commented scene file, in [`EXAMPLE_SCENE`]. Conventions (docs/model.md): y up, the water below
 //! y = 0, lengths in metres, coefficients in 1/m, colours as linear RGB.
 
 mod deep;
@@ -228,7 +228,7 @@ fn scene(ctx: &Ctx, root: &Table, base_dir: &Path) -> Result<SceneDesc> {
     Ok(desc)
 }
 
-/// `[camera]`: a pinhole camera under water (SPEC.md, Inputs).
+/// `[camera]`: a pinhole camera under water (docs/model.md §2).
 fn camera(s: &Section) -> Result<CameraDesc> {
     // `position`: the pinhole (m). Default [0, -5, 8]: 5 m below the mean surface, 8 m behind
     // the centre of the default wave patch.

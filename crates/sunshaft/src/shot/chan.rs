@@ -1,6 +1,6 @@
 //! Nuke's `.chan` camera files: one line per frame, `frame tx ty tz rx ry rz [vfov]`, the
 //! translation in scene units, the rotations and the vertical field of view in degrees, Y up
-//! (as in SPEC.md). Nuke, Maya and 3DEqualizer write them; `#` starts a comment.
+//! (as in docs/model.md). Nuke, Maya and 3DEqualizer write them; `#` starts a comment.
 //!
 //! A rotation order names the axes in the order the rotations are applied, about the fixed
 //! world axes: `ZXY` (Nuke's default) rolls about Z first, then tilts about X, then pans

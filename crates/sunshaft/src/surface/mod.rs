@@ -13,14 +13,14 @@ use glam::DVec3;
 pub struct Mesh {
     pub positions: Vec<DVec3>,
     /// Unit normals, one per position. Orientation is not yet fixed here: the beam builder
-    /// flips each normal to face the sun (SPEC.md, Inputs).
+    /// flips each normal to face the sun (docs/model.md §2).
     pub normals: Vec<DVec3>,
     /// Vertex indices, three per triangle.
     pub triangles: Vec<[u32; 3]>,
 }
 
 impl Mesh {
-    /// Area-weighted vertex normals from the faces (SPEC.md, Inputs: missing normals are
+    /// Area-weighted vertex normals from the faces (docs/model.md §2: missing normals are
     /// computed), oriented to +y. Vertices in no face get +y.
     pub fn compute_normals(positions: &[DVec3], triangles: &[[u32; 3]]) -> Vec<DVec3> {
         let mut acc = vec![DVec3::ZERO; positions.len()];
