@@ -1,6 +1,7 @@
 //! The thesis's radiometry, kept literally as a reference mode (docs/model.md §5): no
-//! Fresnel, p ≡ 1, σs = σt = b, the intensity L = E·|A_s|/|A_c| from plain triangle areas (eq. 3.4), and the closed-form segment integral of eq. 3.6 with L and s
-//! linear between the stretch's entry r1 and exit r2.
+//! Fresnel, p ≡ 1, σs = σt = b, the intensity L = E·|A_s|/|A_c| from plain triangle areas
+//! (eq. 3.4), and the closed-form segment integral of eq. 3.6 with L and s linear between the
+//! stretch's entry r1 and exit r2.
 
 use super::Medium;
 use crate::base::{Ray, Rgb, Span};
