@@ -1,6 +1,6 @@
 //! The bottom layer: the types every stage speaks — a colour ([`Rgb`]), a view ray
 //! ([`Ray`]), an interval of it inside a beam ([`Span`]) and the choices a scene makes of
-//! the stages ([`Model`], [`Intersection`], [`Accel`]).
+//! the stages ([`Model`], [`Intersection`], [`AccelKind`]).
 //!
 //! It imports nothing of the crate, so that the lower stages (`surface`, `beam`, `accel`,
 //! `integrate`, `simd`) take these from here and none of them imports `scene`, which
@@ -90,7 +90,7 @@ pub enum Intersection {
 /// How each ray finds the beams it may cross (the scene's choice; `accel::Accel` is the
 /// finder built from it).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Accel {
+pub enum AccelKind {
     /// A bounding volume hierarchy over the beams.
     Bvh,
     /// Brute force over every beam (the thesis's method; the reference).

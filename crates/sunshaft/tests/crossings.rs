@@ -13,7 +13,7 @@ use sunshaft::base::{Model, Ray, Rgb};
 use sunshaft::beam::intersect::SideMethod;
 use sunshaft::beam::optics::hg_phase;
 use sunshaft::beam::{Beam, BeamSettings, build::make_beam};
-use sunshaft::integrate::{Hint, Medium, Workspace, exp_rgb, physical_integrand, trace_beam, trace_beam_in_r};
+use sunshaft::integrate::{Hint, Medium, Workspace, exp_rgb_libm, physical_integrand_at, trace_beam, trace_beam_in_r};
 
 fn medium() -> Medium {
     Medium {
@@ -84,7 +84,7 @@ fn brute_r(b: &Beam, ray: &Ray) -> Rgb {
         for i in 0..fine {
             let r = r0 + (i as f64 + 0.5) * h;
             for p in b.preimages(ray.at(r)).iter() {
-                sum += physical_integrand(b, &m, ray.dir, r, p) * h;
+                sum += physical_integrand_at(b, &m, ray.dir, r, p) * h;
             }
         }
         k += 1;
@@ -139,7 +139,7 @@ fn sample_s(b: &Beam, ray: &Ray, s: f64) -> Rgb {
     let dl = d.length();
     let ac_w = 0.5 * e1.cross(e2).dot(w);
     let cos = -d.dot(w) / dl;
-    m.sigma_s * b.flux * (dl / ac_w.abs()) * hg_phase(cos, m.phase_g) * exp_rgb(-m.sigma_t * (r + s * dl))
+    m.sigma_s * b.flux * (dl / ac_w.abs()) * hg_phase(cos, m.phase_g) * exp_rgb_libm(-m.sigma_t * (r + s * dl))
 }
 
 fn ray(origin: DVec3, toward: DVec3, r_max: f64) -> Ray {

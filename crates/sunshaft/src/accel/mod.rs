@@ -3,7 +3,7 @@
 
 pub mod bvh;
 
-use crate::base::{Accel as AccelKind, Ray};
+use crate::base::{AccelKind, Ray};
 use crate::beam::Beam;
 pub use bvh::Bvh;
 use glam::{BVec4A, DVec3, Vec4};
@@ -75,7 +75,7 @@ pub struct Query {
     slot: Vec<u32>,
     ray_id: u32,
     hits: Vec<Candidate>,
-    hits4: Vec<PacketCandidate>,
+    packet_hits: Vec<PacketCandidate>,
     /// The segment boxes that the rays of the current tile may meet ([`Accel::begin_tile`]).
     tile: Vec<u32>,
     /// The boxes of `tile` that the rays of the current block may meet ([`Accel::begin_block`]).
@@ -194,7 +194,7 @@ impl Accel {
     /// four should be close together (a 2×2 block of pixels).
     #[inline(always)]
     pub fn candidates_packet<'q>(&self, rays: &[Ray], q: &'q mut Query) -> &'q [PacketCandidate] {
-        q.hits4.clear();
+        q.packet_hits.clear();
         let n = rays.len().min(PACKET);
         let lanes = (1u32 << n) - 1;
         let on = |bits: u32| BVec4A::new(bits & 1 != 0, bits & 2 != 0, bits & 4 != 0, bits & 8 != 0);
@@ -207,13 +207,13 @@ impl Accel {
                 };
                 let ((lo0, hi0), (lo1, hi1)) = (half(0), half(1));
                 let (s_lo, s_hi) = ([lo0, lo1], [hi0, hi1]);
-                q.hits4.extend((0..*count as u32).map(|beam| PacketCandidate { beam, lanes, s_lo, s_hi }))
+                q.packet_hits.extend((0..*count as u32).map(|beam| PacketCandidate { beam, lanes, s_lo, s_hi }))
             }
-            Accel::Bvh(bvh) if q.scope == Scope::Block => bvh.scan(&q.block, &rays[..n], &mut q.hits4),
-            Accel::Bvh(bvh) if q.scope == Scope::Tile => bvh.scan(&q.tile, &rays[..n], &mut q.hits4),
+            Accel::Bvh(bvh) if q.scope == Scope::Block => bvh.scan(&q.block, &rays[..n], &mut q.packet_hits),
+            Accel::Bvh(bvh) if q.scope == Scope::Tile => bvh.scan(&q.tile, &rays[..n], &mut q.packet_hits),
             Accel::Bvh(bvh) => {
                 let id = q.next_id(bvh.beam_count());
-                let (stamp, slot, hits) = (&mut q.stamp, &mut q.slot, &mut q.hits4);
+                let (stamp, slot, hits) = (&mut q.stamp, &mut q.slot, &mut q.packet_hits);
                 for (g, group) in rays[..n].chunks(4).enumerate() {
                     let merge = |mask: u32, beam: u32, s0: f32, s1: f32| {
                         let b = beam as usize;
@@ -238,6 +238,6 @@ impl Accel {
                 }
             }
         }
-        &q.hits4
+        &q.packet_hits
     }
 }

@@ -46,7 +46,7 @@ struct Event {
 
 /// A stretch between two events, with what the midpoint test found.
 #[derive(Debug, Clone, Copy)]
-struct Piece {
+struct Between {
     a: Event,
     b: Event,
     /// Preimages at the midpoint; `None` where the caller's `start_inside` answered.
@@ -59,7 +59,7 @@ struct Piece {
 #[derive(Debug, Default)]
 pub struct Scratch {
     events: Vec<Event>,
-    pieces: Vec<Piece>,
+    pieces: Vec<Between>,
 }
 
 /// The stretches of `ray` inside `beam`, in increasing r, appended to `out`.
@@ -111,12 +111,12 @@ pub fn spans(
         if b.r - a.r > 1e-12 * scale {
             // The first stretch starts at r_min, where the caller may know the answer.
             let piece = match start_inside {
-                Some(known) if k == 0 => Piece { a, b, count: None, inside: known, s_mid: 0.0 },
+                Some(known) if k == 0 => Between { a, b, count: None, inside: known, s_mid: 0.0 },
                 _ => {
                     let x = ray.at(0.5 * (a.r + b.r));
                     // Outside the beam's height range: no preimage, no cubic to solve.
                     if x.y > beam.y_range.1 || x.y < beam.y_range.0 || beam.surely_outside(x) {
-                        Piece { a, b, count: Some(0), inside: false, s_mid: 0.0 }
+                        Between { a, b, count: Some(0), inside: false, s_mid: 0.0 }
                     } else {
                         // Guided by the s where the ray entered, if it entered through the boundary.
                         let pre = match a.at {
@@ -125,7 +125,7 @@ pub fn spans(
                         };
                         let n = pre.iter().count();
                         let s_mid = pre.iter().next().map_or(0.0, |p| p.s);
-                        Piece { a, b, count: Some(n), inside: n > 0, s_mid }
+                        Between { a, b, count: Some(n), inside: n > 0, s_mid }
                     }
                 }
             };
@@ -139,7 +139,7 @@ pub fn spans(
         }
         // A boundary point belongs to this stretch's single preimage when the stretch on
         // the other side of it is empty.
-        let empty = |q: Option<&Piece>| q.is_some_and(|q| !q.inside);
+        let empty = |q: Option<&Between>| q.is_some_and(|q| !q.inside);
         let single = p.count == Some(1);
         let enter = if single && k > 0 && empty(pieces.get(k - 1)) { p.a.at } else { None };
         let leave = if single && empty(pieces.get(k + 1)) { p.b.at } else { None };

@@ -35,7 +35,7 @@ pub struct Medium {
 /// Per-element exponential of an RGB triple (the C library's; the renderer uses
 /// [`fastexp::exp_rgb`]).
 #[inline]
-pub fn exp_rgb(v: Rgb) -> Rgb {
+pub fn exp_rgb_libm(v: Rgb) -> Rgb {
     Rgb::new(v.x.exp(), v.y.exp(), v.z.exp())
 }
 
@@ -177,11 +177,12 @@ pub fn integrate_preimages(beam: &Beam, ray: &Ray, span: &Span, tol: f64, f: imp
     })
 }
 
-/// Where the trapezoid rule on a single-preimage chord is within this fraction of
-/// Simpson's, Simpson's rule is taken: its error is then smaller by a further factor of
-/// ≈ (b−a)²f⁗/(240 f″), below 10⁻⁵ for the exponentials and the slowly varying fluence of
-/// a chord across a beam (the brute-force tests bound it).
-const SIMPSON_ACCEPT: f64 = 0.01;
+/// Where the trapezoid rule on a single-preimage chord (in r, or a swept piece in s) is within
+/// this fraction of Simpson's, Simpson's rule is taken: its error is then smaller by a
+/// further factor of ≈ (b−a)²f⁗/(240 f″), below 10⁻⁵ for the exponentials and the slowly
+/// varying fluence of a chord across a beam (the brute-force tests bound it); in s the
+/// integrand is smooth and a piece is short next to the scales on which it varies.
+pub(crate) const SIMPSON_ACCEPT: f64 = 0.01;
 
 /// The physical model's radiance from one stretch (docs/model.md §4):
 /// L = ∫ σs p(d̂·(−w)) φ(X(r)) exp(−σt (r + ℓ)) dr, φ = Φ/|A_c·d̂|, ℓ = s|d|.
@@ -198,9 +199,9 @@ pub fn physical_span(beam: &Beam, ray: &Ray, medium: &Medium, span: &Span) -> Rg
     {
         let r_mid = 0.5 * (span.a + span.b);
         if let Some(mid) = beam.preimage_at(ray.at(r_mid), span.s_mid) {
-            let fa = physical_integrand(beam, medium, w, span.a, &beam.preimage_from(enter.lambda, enter.s));
-            let fb = physical_integrand(beam, medium, w, span.b, &beam.preimage_from(leave.lambda, leave.s));
-            let fm = physical_integrand(beam, medium, w, r_mid, &mid);
+            let fa = physical_integrand_at(beam, medium, w, span.a, &beam.preimage_from(enter.lambda, enter.s));
+            let fb = physical_integrand_at(beam, medium, w, span.b, &beam.preimage_from(leave.lambda, leave.s));
+            let fm = physical_integrand_at(beam, medium, w, r_mid, &mid);
             let len = span.b - span.a;
             let simpson = (fa + 4.0 * fm + fb) * (len / 6.0);
             let trapezoid = (fa + fb) * (0.5 * len);
@@ -209,12 +210,12 @@ pub fn physical_span(beam: &Beam, ray: &Ray, medium: &Medium, span: &Span) -> Rg
             }
         }
     }
-    integrate_preimages(beam, ray, span, PHYSICAL_TOLERANCE, |r, p| physical_integrand(beam, medium, w, r, p))
+    integrate_preimages(beam, ray, span, PHYSICAL_TOLERANCE, |r, p| physical_integrand_at(beam, medium, w, r, p))
 }
 
 /// The physical model's integrand at one preimage of X(r).
 #[inline]
-pub fn physical_integrand(beam: &Beam, medium: &Medium, w: glam::DVec3, r: f64, p: &Preimage) -> Rgb {
+pub fn physical_integrand_at(beam: &Beam, medium: &Medium, w: glam::DVec3, r: f64, p: &Preimage) -> Rgb {
     let dl = p.d.length();
     let cos = -p.d.dot(w) / dl;
     let phi = beam.flux * p.fluence_per_flux();

@@ -8,6 +8,7 @@
 //! σs p(d̂·(−w)) · 2Φ|d|/|G(s)| · exp(−σt (r(s) + s|d|)),
 //! smooth on the whole piece, folds included (J, which vanishes there, cancels).
 
+use super::SIMPSON_ACCEPT;
 use super::fastexp::{exp_lanes, exp_rgb};
 use super::quadrature::integrate_smooth;
 use super::{Medium, PHYSICAL_TOLERANCE, thesis};
@@ -16,14 +17,9 @@ use crate::beam::Beam;
 use crate::beam::sweep::{Piece, Sweep};
 use glam::Vec4;
 
-/// Where the trapezoid rule is within this fraction of Simpson's rule, Simpson's is taken
-/// (as for the chords in r, see `SIMPSON_ACCEPT` there): the integrand in s is smooth and a
-/// piece is short next to the scales on which it varies.
-pub(crate) const SIMPSON_ACCEPT: f64 = 0.01;
-
 /// The physical model's integrand in s (module text), at one depth.
 #[inline]
-pub fn physical_integrand(beam: &Beam, ray: &Ray, medium: &Medium, sw: &Sweep, s: f64) -> Rgb {
+pub fn physical_integrand_in_s(beam: &Beam, ray: &Ray, medium: &Medium, sw: &Sweep, s: f64) -> Rgb {
     let (weight, path) = weight_and_path(beam, ray, medium, sw, [s; 4]);
     medium.sigma_s * beam.flux * weight[0] * exp_rgb(-medium.sigma_t * path[0])
 }
@@ -69,10 +65,10 @@ pub fn physical_piece(beam: &Beam, ray: &Ray, medium: &Medium, sw: &Sweep, p: &P
     if (simpson - trapezoid).abs().cmple(SIMPSON_ACCEPT * simpson.abs()).all() && simpson.is_finite() {
         return simpson;
     }
-    integrate_smooth(p.s0, p.s1, PHYSICAL_TOLERANCE, &|s: f64| physical_integrand(beam, ray, medium, sw, s))
+    integrate_smooth(p.s0, p.s1, PHYSICAL_TOLERANCE, &|s: f64| physical_integrand_in_s(beam, ray, medium, sw, s))
 }
 
-/// [`physical_integrand`] at three depths at once: [`weight_and_path`] in four lanes, then
+/// [`physical_integrand_in_s`] at three depths at once: [`weight_and_path`] in four lanes, then
 /// the attenuation of one colour channel at all the nodes in one [`exp_lanes`].
 #[inline(always)]
 fn integrand_at_nodes(beam: &Beam, ray: &Ray, medium: &Medium, sw: &Sweep, nodes: [f64; 3]) -> [Rgb; 3] {
@@ -149,7 +145,7 @@ mod tests {
             let s = [0.1 * k as f64, 0.1 * k as f64 + 0.05, 0.1 * k as f64 + 0.1];
             let nodes = integrand_at_nodes(&beam, &ray, &medium, &sw, s);
             for (f, &s) in nodes.iter().zip(&s) {
-                assert_eq!(*f, physical_integrand(&beam, &ray, &medium, &sw, s), "ray {k}");
+                assert_eq!(*f, physical_integrand_in_s(&beam, &ray, &medium, &sw, s), "ray {k}");
             }
         }
     }

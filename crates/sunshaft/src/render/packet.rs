@@ -41,7 +41,8 @@ use crate::base::{Model, Ray};
 use crate::beam::Beam;
 use crate::beam::sweep::{MIN_COS, Viewed};
 use crate::integrate::Medium;
-use crate::integrate::sweep::{PhaseConsts, SIMPSON_ACCEPT};
+use crate::integrate::SIMPSON_ACCEPT;
+use crate::integrate::sweep::PhaseConsts;
 #[cfg(target_arch = "x86_64")]
 use crate::simd::{Avx2, Avx512};
 use crate::simd::{Isa, Lanes, Mask, Narrow, Scalar};

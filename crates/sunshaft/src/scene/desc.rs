@@ -2,7 +2,7 @@
 //! value validated (see [`super::file`] for the keys, their meaning, units and defaults).
 //! Nothing here is derived; [`super::Scene::prepare`] precomputes.
 
-pub use crate::base::{Accel, Intersection, Model, Rgb};
+pub use crate::base::{AccelKind, Intersection, Model, Rgb};
 pub use crate::surface::waves::WavesDesc;
 use glam::DVec3;
 use std::path::PathBuf;
@@ -85,7 +85,7 @@ pub enum SurfaceDesc {
 pub struct RenderDesc {
     pub intersection: Intersection,
     pub max_iterations: u32,
-    pub accel: Accel,
+    pub accel: AccelKind,
     /// Worker threads; 0 = one per core.
     pub threads: usize,
     /// The most memory a render may need (bytes); `None`: half the machine's.

@@ -541,7 +541,7 @@ fn render(s: &Section) -> Result<RenderDesc> {
     let max_iterations = s.int("max_iterations", 32, 1, 1000)? as u32;
     // `accel`: how each ray finds the beams it may cross: "bvh" (a bounding volume hierarchy)
     // or "none" (brute force over every beam, the thesis's method). Default "bvh".
-    let accel = s.choice("accel", &[("bvh", Accel::Bvh), ("none", Accel::None)], Accel::Bvh)?;
+    let accel = s.choice("accel", &[("bvh", AccelKind::Bvh), ("none", AccelKind::None)], AccelKind::Bvh)?;
     // `threads`: worker threads, integer in [0, 4096]; 0 = one per core. Default 0.
     let threads = s.int("threads", 0, 0, 4096)? as usize;
     // `max_memory`: a scene whose image or surface would need more memory than this is

@@ -77,7 +77,7 @@ fn minimal_file_gets_all_defaults() {
     assert_eq!(w.attenuation, DVec3::new(0.0758, 0.02197, 0.0025));
     assert_eq!(d.surface, SurfaceDesc::Obj(PathBuf::from("/scenes/sea.obj")));
     let r = &d.render;
-    assert_eq!((r.intersection, r.max_iterations, r.accel, r.threads), (Intersection::Exact, 32, Accel::Bvh, 0));
+    assert_eq!((r.intersection, r.max_iterations, r.accel, r.threads), (Intersection::Exact, 32, AccelKind::Bvh, 0));
 }
 
 #[test]
@@ -266,7 +266,7 @@ fn enum_values() {
     let d = parse(&text).unwrap();
     assert_eq!(
         (d.water.model, d.render.intersection, d.render.accel),
-        (Model::Thesis, Intersection::Secant, Accel::None)
+        (Model::Thesis, Intersection::Secant, AccelKind::None)
     );
 }
 
@@ -318,7 +318,7 @@ fn overrides() {
     assert_eq!(d.water.model, Model::Thesis);
     assert_eq!(d.water.sigma_s, DVec3::splat(0.1));
     assert_eq!(d.sun.irradiance, DVec3::new(1.0, 0.9, 0.8));
-    assert_eq!(d.render.accel, Accel::None);
+    assert_eq!(d.render.accel, AccelKind::None);
     // Quoted strings work too; later overrides win.
     let d = parse_with(OBJ, &["water.model=\"thesis\"", "camera.width=1", "camera.width=2"]).unwrap();
     assert_eq!((d.water.model, d.camera.width), (Model::Thesis, 2));
