@@ -97,7 +97,7 @@ fn brute_s(b: &Beam, ray: &Ray) -> Rgb {
     // then integrated with fine midpoint steps (the curve may span a tiny range of s when
     // the ray is nearly parallel to the caustic triangles).
     let coarse = 20_000;
-    let hc = b.s_max / coarse as f64;
+    let hc = b.s_max() / coarse as f64;
     let inside = |k: usize| sample_s(b, ray, (k as f64 + 0.5) * hc) != Rgb::ZERO;
     let mut sum = Rgb::ZERO;
     let mut k = 0;
@@ -110,7 +110,7 @@ fn brute_s(b: &Beam, ray: &Ray) -> Rgb {
         while k < coarse && inside(k) {
             k += 1;
         }
-        let (s0, s1) = ((k0 as f64 - 1.0).max(0.0) * hc, ((k + 1) as f64 * hc).min(b.s_max));
+        let (s0, s1) = ((k0 as f64 - 1.0).max(0.0) * hc, ((k + 1) as f64 * hc).min(b.s_max()));
         let fine = 200_000;
         let h = (s1 - s0) / fine as f64;
         sum += (0..fine).map(|i| sample_s(b, ray, s0 + (i as f64 + 0.5) * h)).sum::<Rgb>() * h;
@@ -123,23 +123,23 @@ fn brute_s(b: &Beam, ray: &Ray) -> Rgb {
 fn sample_s(b: &Beam, ray: &Ray, s: f64) -> Rgb {
     let m = medium();
     let w = ray.dir;
-    let e1 = b.e[0] + s * b.f[0];
-    let e2 = b.e[1] + s * b.f[1];
+    let e1 = b.e()[0] + s * b.f()[0];
+    let e2 = b.e()[1] + s * b.f()[1];
     // P0 + s t0 + λ1 e1 + λ2 e2 = C + r w.
     let mat = DMat3::from_cols(e1, e2, -w);
     if mat.determinant().abs() < 1e-14 {
         return Rgb::ZERO;
     }
-    let sol = mat.inverse() * (ray.origin - b.p[0] - s * b.t[0]);
+    let sol = mat.inverse() * (ray.origin - b.p()[0] - s * b.t()[0]);
     let (l1, l2, r) = (sol.x, sol.y, sol.z);
     if l1 < 0.0 || l2 < 0.0 || l1 + l2 > 1.0 || r < ray.r_min || r > ray.r_max {
         return Rgb::ZERO;
     }
-    let d = (1.0 - l1 - l2) * b.t[0] + l1 * b.t[1] + l2 * b.t[2];
+    let d = (1.0 - l1 - l2) * b.t()[0] + l1 * b.t()[1] + l2 * b.t()[2];
     let dl = d.length();
     let ac_w = 0.5 * e1.cross(e2).dot(w);
     let cos = -d.dot(w) / dl;
-    m.sigma_s * b.flux * (dl / ac_w.abs()) * hg_phase(cos, m.phase_g) * exp_rgb_libm(-m.sigma_t * (r + s * dl))
+    m.sigma_s * b.flux() * (dl / ac_w.abs()) * hg_phase(cos, m.phase_g) * exp_rgb_libm(-m.sigma_t * (r + s * dl))
 }
 
 fn ray(origin: DVec3, toward: DVec3, r_max: f64) -> Ray {
@@ -194,13 +194,13 @@ fn every_crossing_case_matches_brute_force() {
     check("grazing an edge", &straight, ray(edge + DVec3::new(-1.0, 0.3, 1.0), edge, 3.0), 1e-4, 1e-4);
     // Parallel to a side: the side between P0 and P1 of a straight beam is the plane
     // spanned by P1 − P0 and t0; the ray runs in a parallel plane inside the beam.
-    let dir = (straight.p[1] - straight.p[0] + 0.7 * straight.t[0]).normalize();
+    let dir = (straight.p()[1] - straight.p()[0] + 0.7 * straight.t()[0]).normalize();
     let o = mid(&straight, [0.45, 0.45, 0.1], 2.0) - 3.0 * dir;
     check("parallel to a side", &straight, Ray { origin: o, dir, r_min: 0.0, r_max: 8.0 }, 1e-4, 1e-4);
 
     // A focusing beam: along its axis, from inside near the top down through the focus.
     let focusing = beam(0.25);
-    assert!(focusing.s_fold < focusing.s_max);
+    assert!(focusing.s_fold() < focusing.s_max());
     let a = mid(&focusing, c3, 0.5);
     let far = mid(&focusing, [0.36, 0.32, 0.32], 12.0);
     check("along a focusing beam", &focusing, ray(a, far, 20.0), 1e-4, 3e-3);
@@ -212,7 +212,7 @@ fn every_crossing_case_matches_brute_force() {
     let centre = mid(&focusing, c3, 0.0);
     let axis = mid(&focusing, c3, 1.0) - centre;
     'search: for k in 0..60 {
-        let s = focusing.s_fold * (0.9 + 0.05 * k as f64);
+        let s = focusing.s_fold() * (0.9 + 0.05 * k as f64);
         for m in 0..31 {
             let at = centre + s * axis + DVec3::new(-1.5, 0.0, 0.02 * (m as f64 - 15.0));
             for i in 0..3000 {

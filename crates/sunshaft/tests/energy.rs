@@ -31,9 +31,9 @@ fn downward_flux_through_any_plane_equals_the_flux_in() {
         s_cutoff: 200.0,
     };
     let beams = build_beams(&mesh, &settings).beams;
-    let flux_in: f64 = beams.iter().map(|b| b.flux.x).sum();
-    let first_fold = beams.iter().map(|b| b.s_fold).fold(f64::INFINITY, f64::min);
-    let folded_at = |s: f64| beams.iter().filter(|b| b.s_fold < s).count();
+    let flux_in: f64 = beams.iter().map(|b| b.flux().x).sum();
+    let first_fold = beams.iter().map(|b| b.s_fold()).fold(f64::INFINITY, f64::min);
+    let folded_at = |s: f64| beams.iter().filter(|b| b.s_fold() < s).count();
     assert!(first_fold < 4.0, "the test surface should focus within a few metres (first fold at {first_fold})");
 
     for depth in [0.5, 3.0, 10.0] {
@@ -53,7 +53,8 @@ fn downward_flux_through_any_plane_equals_the_flux_in() {
                     out.clear();
                     spans(b, &ray, SideMethod::Exact, None, &mut scratch, &mut out);
                     for sp in &out {
-                        line += integrate_preimages(b, &ray, sp, 1e-4, |_, p| b.flux * (2.0 * -p.d.y / p.jac.abs())).x;
+                        line +=
+                            integrate_preimages(b, &ray, sp, 1e-4, |_, p| b.flux() * (2.0 * -p.d.y / p.jac.abs())).x;
                     }
                 }
                 line * dz

@@ -91,7 +91,7 @@ fn folds_make_no_fireflies() {
         "camera.look_at=[0, 2, -2]",
     ];
     let scene = Scene::load(desc(&o)).expect("valid scene");
-    let folded = scene.beams.iter().filter(|b| b.s_fold < 5.0).count();
+    let folded = scene.beams.iter().filter(|b| b.s_fold() < 5.0).count();
     assert!(folded > scene.beams.len() / 20, "only {folded} of {} beams fold", scene.beams.len());
     let img = render(&scene, 0, &|_, _| {}).expect("renders");
     let (w, h) = (img.width, img.height);
@@ -370,7 +370,7 @@ fn cutting_beams_below_a_camera_that_looks_up_changes_nothing() {
         let wide = wavy_scene(&[&base[..], &[h.as_str(), fov.as_str()]].concat());
         // The narrow view's beams end about 4 m down (the camera's depth), the wide one's at
         // the attenuation cut-off.
-        let longest = |s: &Scene| s.beams.iter().map(|b| b.s_max).fold(0.0, f64::max);
+        let longest = |s: &Scene| s.beams.iter().map(|b| b.s_max()).fold(0.0, f64::max);
         assert!(longest(&narrow) < 6.0 && longest(&wide) > 50.0, "{} {}", longest(&narrow), longest(&wide));
         let a = render(&narrow, 0, &|_, _| {}).unwrap();
         let b = render(&wide, 0, &|_, _| {}).unwrap();

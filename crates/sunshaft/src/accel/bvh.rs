@@ -287,16 +287,16 @@ fn collapse_into(bin: &[Node], root: usize, out: &mut Vec<Node4>) -> u32 {
 /// caustic triangles at its two ends (each computed once, in the sheared frame), on the
 /// axes and on the diagonals x' ± z'.
 fn segment_prims(b: &Beam, beam: u32, shear: (f64, f64), out: &mut Vec<Prim>) {
-    let edge = (0..3).map(|k| (b.p[(k + 1) % 3] - b.p[k]).length()).fold(0.0, f64::max);
+    let edge = (0..3).map(|k| (b.p()[(k + 1) % 3] - b.p()[k]).length()).fold(0.0, f64::max);
     // Sideways growth per unit s in the sheared frame: how far the vertex directions are
     // from vertical and from each other.
-    let t = b.t.map(|t| shear_point(t, shear));
+    let t = b.t().map(|t| shear_point(t, shear));
     let spread = t
         .iter()
         .map(|ti| DVec3::new(ti.x, 0.0, ti.z).length())
         .chain((0..3).map(|k| (t[k] - t[(k + 1) % 3]).length()))
         .fold(0.0, f64::max);
-    let (cuts, n) = segment_cuts(b.s_max, SPREAD_EDGES * edge / spread.max(1e-300));
+    let (cuts, n) = segment_cuts(b.s_max(), SPREAD_EDGES * edge / spread.max(1e-300));
     // Per cut: the box and the diagonal ranges of its caustic triangle.
     let bounds = |s: f64| {
         let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
@@ -453,17 +453,18 @@ fn split(items: &mut [Item]) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::beam::build::tests::tilted_beam;
+    use crate::beam::build::make_beam;
+    use crate::beam::build::tests::{settings, tilted_beam};
 
     /// Copies of a test beam on a grid, so the hierarchy has depth.
     fn beams() -> Vec<Beam> {
         let mut out = Vec::new();
         for i in 0..30 {
             for k in 0..30 {
-                let mut b = tilted_beam(0.02 * ((i + k) % 7) as f64);
+                let b = tilted_beam(0.02 * ((i + k) % 7) as f64);
                 let shift = DVec3::new(1.1 * i as f64, 0.0, -1.1 * k as f64);
-                b.p = b.p.map(|p| p + shift);
-                out.push(b);
+                // Moved by building it again (a beam's boxes and bands follow its vertices).
+                out.push(make_beam(b.p().map(|p| p + shift), *b.t(), b.flux(), &settings()));
             }
         }
         out
@@ -510,7 +511,7 @@ mod tests {
                 let s = p.s0 as f64 + (p.s1 - p.s0) as f64 * k as f64 / 8.0;
                 for (i, j) in (0..=6).flat_map(|i| (0..=6 - i).map(move |j| (i, j))) {
                     let l = [i as f64 / 6.0, j as f64 / 6.0, (6 - i - j) as f64 / 6.0];
-                    let x: DVec3 = (0..3).map(|v| l[v] * (b.p[v] + s.min(b.s_max) * b.t[v])).sum();
+                    let x: DVec3 = (0..3).map(|v| l[v] * (b.p()[v] + s.min(b.s_max()) * b.t()[v])).sum();
                     let x = shear_point(x, bvh.shear);
                     let f = x.as_vec3a();
                     assert!(f.cmpge(p.bounds.lo).all() && f.cmple(p.bounds.hi).all(), "{f} outside the box");

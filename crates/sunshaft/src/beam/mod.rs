@@ -17,41 +17,139 @@ use crate::base::Rgb;
 use glam::DVec3;
 
 /// One caustic volume, with the ray-independent quantities every query needs.
+///
+/// Made only by [`build::make_beam`], which derives every field from the vertices, their
+/// refracted directions and the flux: the fields are private to `beam` (read them through
+/// the methods of the same names), so no caller can move a vertex and leave a stale box,
+/// fold band or height range.
 #[derive(Debug, Clone)]
 pub struct Beam {
     /// Specular-triangle vertices, ordered so that (P1 − P0) × (P2 − P0) points up.
-    pub p: [DVec3; 3],
+    p: [DVec3; 3],
     /// Refracted unit directions at the vertices.
-    pub t: [DVec3; 3],
+    t: [DVec3; 3],
     /// E_k = P_k − P0 and F_k = t_k − t0 (k = 1, 2).
-    pub e: [DVec3; 2],
-    pub f: [DVec3; 2],
+    e: [DVec3; 2],
+    f: [DVec3; 2],
     /// e1(s) × e2(s) = c0 + s c1 + s² c2, with e_k(s) = E_k + s F_k: twice the caustic
     /// triangle's area vector A_c(s).
-    pub c: [DVec3; 3],
+    c: [DVec3; 3],
     /// |c0|, |c1|, |c2|: |e1(s) × e2(s)| ≤ |c0| + s|c1| + s²|c2| for s ≥ 0.
-    pub c_len: [f64; 3],
+    c_len: [f64; 3],
     /// Flux Φ into the beam (model "physical": E·T·max(0, −A_s·ω), docs/model.md §4).
-    pub flux: Rgb,
+    flux: Rgb,
     /// |A_s|, the specular triangle's plain area (model "thesis").
-    pub area: f64,
+    area: f64,
     /// Where the beam is cut off (see [`BeamSettings`]).
-    pub s_max: f64,
+    s_max: f64,
     /// The band of s in which the beam folds (A_c·d = 0 somewhere in the caustic triangle):
     /// [s_fold, s_fold_end] ⊂ [0, s_max], or s_fold = ∞ if it never folds.
-    pub s_fold: f64,
-    pub s_fold_end: f64,
+    s_fold: f64,
+    s_fold_end: f64,
     /// A box holding the fold band (empty if the beam never folds): a ray that misses it
     /// crosses no fold.
-    pub fold_box: (DVec3, DVec3),
+    fold_box: (DVec3, DVec3),
     /// The beam's extent in height (lowest, highest) over the vertices of its top and its
     /// bottom cap: every point Σλ_i (P_i + s t_i), 0 ≤ s ≤ s_max, lies between them.
-    pub y_range: (f64, f64),
+    y_range: (f64, f64),
     /// The ranges of the top's heights P_i.y and of the descent rates −t_i.y over the
     /// vertices (for [`Beam::surely_outside`]; the rates' minimum is ≤ 0 if some vertex ray
     /// does not descend, which turns the test off).
-    pub heights: (f64, f64),
-    pub descents: (f64, f64),
+    heights: (f64, f64),
+    descents: (f64, f64),
+}
+
+/// The fields, read-only.
+impl Beam {
+    /// [`Beam`]'s `p` (see the field).
+    #[inline(always)]
+    pub fn p(&self) -> &[DVec3; 3] {
+        &self.p
+    }
+
+    /// [`Beam`]'s `t` (see the field).
+    #[inline(always)]
+    pub fn t(&self) -> &[DVec3; 3] {
+        &self.t
+    }
+
+    /// [`Beam`]'s `e` (see the field).
+    #[inline(always)]
+    pub fn e(&self) -> &[DVec3; 2] {
+        &self.e
+    }
+
+    /// [`Beam`]'s `f` (see the field).
+    #[inline(always)]
+    pub fn f(&self) -> &[DVec3; 2] {
+        &self.f
+    }
+
+    /// [`Beam`]'s `c` (see the field).
+    #[inline(always)]
+    pub fn c(&self) -> &[DVec3; 3] {
+        &self.c
+    }
+
+    /// [`Beam`]'s `c_len` (see the field).
+    #[inline(always)]
+    pub fn c_len(&self) -> [f64; 3] {
+        self.c_len
+    }
+
+    /// [`Beam`]'s `flux` (see the field).
+    #[inline(always)]
+    pub fn flux(&self) -> Rgb {
+        self.flux
+    }
+
+    /// [`Beam`]'s `area` (see the field).
+    #[inline(always)]
+    pub fn area(&self) -> f64 {
+        self.area
+    }
+
+    /// [`Beam`]'s `s_max` (see the field).
+    #[inline(always)]
+    pub fn s_max(&self) -> f64 {
+        self.s_max
+    }
+
+    /// [`Beam`]'s `s_fold` (see the field).
+    #[inline(always)]
+    pub fn s_fold(&self) -> f64 {
+        self.s_fold
+    }
+
+    /// [`Beam`]'s `s_fold_end` (see the field).
+    #[inline(always)]
+    pub fn s_fold_end(&self) -> f64 {
+        self.s_fold_end
+    }
+
+    /// [`Beam`]'s `fold_box` (see the field).
+    #[inline(always)]
+    pub fn fold_box(&self) -> (DVec3, DVec3) {
+        self.fold_box
+    }
+
+    /// [`Beam`]'s `y_range` (see the field).
+    #[inline(always)]
+    pub fn y_range(&self) -> (f64, f64) {
+        self.y_range
+    }
+
+    /// [`Beam`]'s `heights` (see the field).
+    #[inline(always)]
+    pub fn heights(&self) -> (f64, f64) {
+        self.heights
+    }
+
+    /// [`Beam`]'s `descents` (see the field).
+    #[inline(always)]
+    pub fn descents(&self) -> (f64, f64) {
+        self.descents
+    }
 }
 
 /// A point's coordinates in a beam: x = Σ λ_i (P_i + s t_i).

@@ -218,7 +218,7 @@ pub fn physical_span(beam: &Beam, ray: &Ray, medium: &Medium, span: &Span) -> Rg
 pub fn physical_integrand_at(beam: &Beam, medium: &Medium, w: glam::DVec3, r: f64, p: &Preimage) -> Rgb {
     let dl = p.d.length();
     let cos = -p.d.dot(w) / dl;
-    let phi = beam.flux * p.fluence_per_flux();
+    let phi = beam.flux() * p.fluence_per_flux();
     let path = r + p.s * dl;
     medium.sigma_s * phi * hg_phase(cos, medium.phase_g) * fastexp::exp_rgb(-medium.sigma_t * path)
 }

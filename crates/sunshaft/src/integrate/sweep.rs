@@ -21,7 +21,7 @@ use glam::Vec4;
 #[inline]
 pub fn physical_integrand_in_s(beam: &Beam, ray: &Ray, medium: &Medium, sw: &Sweep, s: f64) -> Rgb {
     let (weight, path) = weight_and_path(beam, ray, medium, sw, [s; 4]);
-    medium.sigma_s * beam.flux * weight[0] * exp_rgb(-medium.sigma_t * path[0])
+    medium.sigma_s * beam.flux() * weight[0] * exp_rgb(-medium.sigma_t * path[0])
 }
 
 /// The Henyey–Greenstein constants of [`weight_f32`] for asymmetry g, in f32.
@@ -75,7 +75,7 @@ fn integrand_at_nodes(beam: &Beam, ray: &Ray, medium: &Medium, sw: &Sweep, nodes
     // Lane 3 repeats node 1 (its result is dropped).
     let (weight, path) = weight_and_path(beam, ray, medium, sw, [nodes[0], nodes[1], nodes[2], nodes[1]]);
     let lanes = |v: [f64; 4]| Vec4::new(v[0] as f32, v[1] as f32, v[2] as f32, v[3] as f32);
-    let amplitude = medium.sigma_s * beam.flux;
+    let amplitude = medium.sigma_s * beam.flux();
     // The exponent in f64, as exp_rgb has it, then to f32.
     let channel = |sigma_t: f64| exp_lanes(lanes([0, 1, 2, 3].map(|i| -sigma_t * path[i])));
     let (ex, ey, ez) = (channel(medium.sigma_t.x), channel(medium.sigma_t.y), channel(medium.sigma_t.z));
@@ -88,7 +88,7 @@ fn integrand_at_nodes(beam: &Beam, ray: &Ray, medium: &Medium, sw: &Sweep, nodes
 #[inline(always)]
 fn weight_and_path(beam: &Beam, ray: &Ray, medium: &Medium, sw: &Sweep, s: [f64; 4]) -> ([f64; 4], [f64; 4]) {
     let quad = |c: &[f64; 3], x: f64| (c[2] * x + c[1]) * x + c[0];
-    let t = beam.t.map(|t| [t.x as f32, t.y as f32, t.z as f32]);
+    let t = beam.t().map(|t| [t.x as f32, t.y as f32, t.z as f32]);
     let w = [ray.dir.x as f32, ray.dir.y as f32, ray.dir.z as f32];
     let consts = PhaseConsts::new(medium.phase_g);
     let mut weight = [0.0; 4];
@@ -110,7 +110,7 @@ fn weight_and_path(beam: &Beam, ray: &Ray, medium: &Medium, sw: &Sweep, s: [f64;
 /// L = E|A_s|/|A_c(s)| at each end (the branch runs monotonically from one end to the other).
 #[inline(always)]
 pub fn thesis_piece(beam: &Beam, medium: &Medium, p: &Piece) -> Rgb {
-    let intensity = |s: f64| medium.irradiance * (beam.area / (0.5 * beam.cross_at(s).length()));
+    let intensity = |s: f64| medium.irradiance * (beam.area() / (0.5 * beam.cross_at(s).length()));
     let ((r1, s1), (r2, s2)) = if p.r0 <= p.r1 { ((p.r0, p.s0), (p.r1, p.s1)) } else { ((p.r1, p.s1), (p.r0, p.s0)) };
     thesis::eq_3_6(r1, r2, s1, s2, intensity(s1), intensity(s2), medium.sigma_t)
 }

@@ -92,7 +92,7 @@ pub fn thesis_span(beam: &Beam, ray: &Ray, medium: &Medium, span: &Span) -> Rgb 
     let (ra, rb) = (span.a + eps, span.b - eps);
     let at_a = beam.preimages(ray.at(ra));
     let at_b = beam.preimages(ray.at(rb));
-    let intensity = |p: &Preimage| medium.irradiance * (beam.area / (0.5 * beam.cross_at(p.s).length()));
+    let intensity = |p: &Preimage| medium.irradiance * (beam.area() / (0.5 * beam.cross_at(p.s).length()));
     at_a.iter()
         .zip(at_b.iter())
         .map(|(p1, p2)| eq_3_6(span.a, span.b, p1.s, p2.s, intensity(p1), intensity(p2), medium.sigma_t))

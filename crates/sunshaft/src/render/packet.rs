@@ -178,7 +178,7 @@ pub fn beam<const N: usize, I: Isa<N>>(
     let h = view.h();
     // sweep::edges, lane by lane.
     let s_lo = isa.lanes_f32(s_range.0).max(zero);
-    let s_hi = isa.lanes_f32(s_range.1).min(v!(beam.s_max));
+    let s_hi = isa.lanes_f32(s_range.1).min(v!(beam.s_max()));
     let active = s_lo.lt(s_hi);
     let mut slow = isa.none();
     // Per edge function: its sign at s_lo, and its roots in range, ra < rb (rb NaN unless
@@ -219,8 +219,8 @@ pub fn beam<const N: usize, I: Isa<N>>(
     }
     // Cuts within the sliver tolerance of each other: where the sweep is ill-conditioned
     // between them, the scalar path hands the beam over; next to a range end, always.
-    let eps = v!(1e-6 * (1.0 + beam.s_max));
-    let [n0, n1, n2] = beam.c_len;
+    let eps = v!(1e-6 * (1.0 + beam.s_max()));
+    let [n0, n1, n2] = beam.c_len();
     // Conditioning::ill at s, with G(s) = gs. (The kernel's helpers are macros, not
     // closures: a closure is compiled without the kernel's CPU features.)
     macro_rules! ill {
@@ -233,7 +233,7 @@ pub fn beam<const N: usize, I: Isa<N>>(
                 // Settled by the bound in every lane (nearly always): no cross product.
                 maybe
             } else {
-                let c = each3!(|i| [v!(beam.c[0][i]), v!(beam.c[1][i]), v!(beam.c[2][i])]);
+                let c = each3!(|i| [v!(beam.c()[0][i]), v!(beam.c()[1][i]), v!(beam.c()[2][i])]);
                 let [x, y, z] = [quad(&c[0], s), quad(&c[1], s), quad(&c[2], s)];
                 maybe & g2.lt(rays.scale * z.fma(z, y.fma(y, x * x)))
             }
@@ -300,7 +300,7 @@ pub fn beam<const N: usize, I: Isa<N>>(
         (pos.select(a_pos, a_neg), pos.select(b_pos, b_neg), pos | neg)
     };
     // An inside stretch no longer than `tiny` is dropped (as pieces_on does).
-    let inside = found & (sb - sa).gt(v!(1e-13 * (1.0 + beam.s_max)));
+    let inside = found & (sb - sa).gt(v!(1e-13 * (1.0 + beam.s_max())));
     if (inside & active).bits() == 0 {
         // No ray is in the beam (a third of the calls): nothing more to find.
         let none = [0.0; N];
@@ -322,7 +322,7 @@ pub fn beam<const N: usize, I: Isa<N>>(
     let gn = each3!(|i| quad(&g, nodes[i]));
     slow = slow | inside & (ill!(sa, gn[0]) | ill!(mid, gn[1]) | ill!(sb, gn[2]));
     // interval: the fold band, where the chord may turn back, unless surely not.
-    let (fold_lo, fold_hi) = (sa.max(v!(beam.s_fold)), sb.min(v!(beam.s_fold_end)));
+    let (fold_lo, fold_hi) = (sa.max(v!(beam.s_fold())), sb.min(v!(beam.s_fold_end())));
     let band = inside & fold_lo.le(fold_hi);
     if band.bits() != 0 {
         slow = slow | band & !surely_monotone(isa, &h, &g, fold_lo, fold_hi);
@@ -376,7 +376,7 @@ pub fn beam<const N: usize, I: Isa<N>>(
         // weight_and_path, lane = ray: λ in f64, the weight in f32 with nodes a and m
         // in one register of twice the lanes, node b (twice) in another.
         let l = each3!(|i| each3!(|k| quad(&u[k], nodes[i]) * inv[i]));
-        let tf = each3!(|i| each3!(|c| isa.splat32(beam.t[i][c] as f32)));
+        let tf = each3!(|i| each3!(|c| isa.splat32(beam.t()[i][c] as f32)));
         let k = PhaseConsts::new(medium.phase_g).k;
         let k = each3!(|i| isa.splat32(k[i]));
         macro_rules! weight_at {
@@ -398,7 +398,7 @@ pub fn beam<const N: usize, I: Isa<N>>(
         // rounding of the exponent to f32: 6·10⁻⁸).
         let path_am = I::H::from_halves(sa, mid).fma(dl_am, I::H::from_halves(r[0], r[1]));
         let path_bb = I::H::from_halves(sb, sb).fma(dl_bb, I::H::from_halves(r[2], r[2]));
-        let (amplitude, sigma) = (medium.sigma_s * beam.flux, medium.sigma_t);
+        let (amplitude, sigma) = (medium.sigma_s * beam.flux(), medium.sigma_t);
         // Channels 0 and 1 side by side (low and high half) at each node, channel 2
         // at nodes a and m, then b: five exponentials, each half lane = ray.
         let (sig01, sig2) = (I::H::from_halves(v!(-sigma.x), v!(-sigma.y)), isa.splat32(-sigma.z as f32));
@@ -509,9 +509,9 @@ fn thesis<const N: usize, I: Isa<N>>(
     macro_rules! ratio {
         ($s:expr) => {{
             let s = $s;
-            let c = each3!(|i| [v!(beam.c[0][i]), v!(beam.c[1][i]), v!(beam.c[2][i])]);
+            let c = each3!(|i| [v!(beam.c()[0][i]), v!(beam.c()[1][i]), v!(beam.c()[2][i])]);
             let [x, y, z] = [quad(&c[0], s), quad(&c[1], s), quad(&c[2], s)];
-            v!(beam.area) / (v!(0.5) * z.fma(z, y.fma(y, x * x)).sqrt())
+            v!(beam.area()) / (v!(0.5) * z.fma(z, y.fma(y, x * x)).sqrt())
         }};
     }
     let (qa, qb) = (ratio!(sa), ratio!(sb));

@@ -42,7 +42,7 @@ impl Bounds {
     /// The box holding every beam: each lies in the hull of its top (the specular triangle)
     /// and its bottom cap (P_i + s_max t_i), since x(λ, s) is linear in s.
     pub fn of_beams(beams: &[Beam]) -> Option<Bounds> {
-        Bounds::of(beams.iter().flat_map(|b| (0..3).flat_map(move |i| [b.p[i], b.p[i] + b.s_max * b.t[i]])))
+        Bounds::of(beams.iter().flat_map(|b| (0..3).flat_map(move |i| [b.p()[i], b.p()[i] + b.s_max() * b.t()[i]])))
     }
 
     /// The distance from `p` to the box (0 inside it).
