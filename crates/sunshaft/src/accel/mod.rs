@@ -11,6 +11,7 @@ use glam::{BVec4A, DVec3, Vec4};
 /// The beam finder of a prepared scene.
 #[derive(Debug)]
 pub enum Accel {
+    /// A hierarchy over beam segments (docs/model.md §7).
     Bvh(Bvh),
     /// Every ray is tested against all `n` beams.
     None(usize),
@@ -19,8 +20,11 @@ pub enum Accel {
 /// A beam that a ray may cross, and the range of s in which it may (the brute force: all).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Candidate {
+    /// Index of the beam in the prepared scene.
     pub beam: u32,
+    /// Where the range of s begins.
     pub s_lo: f64,
+    /// Where it ends (∞ from the brute force).
     pub s_hi: f64,
 }
 
@@ -28,12 +32,14 @@ pub struct Candidate {
 /// range of s in which it may (lo > hi for a ray that does not meet it).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PacketCandidate {
+    /// Index of the beam in the prepared scene.
     pub beam: u32,
     /// The lanes (bits) whose ray may cross it.
     pub lanes: u32,
     /// Per lane, the range of s (f32, as the hierarchy keeps it): lanes 0–3 in the first
     /// vector, 4–7 in the second.
     pub s_lo: [Vec4; 2],
+    /// Per lane, where the range ends (as `s_lo`).
     pub s_hi: [Vec4; 2],
 }
 

@@ -21,6 +21,7 @@ pub const PHYSICAL_TOLERANCE: f64 = 1e-3;
 /// The medium as the integrals need it (prepared from `[water]` and `[sun]`).
 #[derive(Debug, Clone)]
 pub struct Medium {
+    /// Which integral is taken (docs/model.md §4, §5).
     pub model: Model,
     /// σs (1/m); for the thesis model, b.
     pub sigma_s: Rgb,
@@ -51,7 +52,10 @@ pub struct Workspace {
 /// of a deep sample (Z = a, ZBack = b).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Contribution {
+    /// The stretch of the ray, in r.
     pub span: Span,
+    /// The light scattered toward the camera along it (docs/model.md §4, §5); in the physical
+    /// model, radiance in the sun's irradiance unit per steradian.
     pub value: Rgb,
 }
 

@@ -32,6 +32,7 @@ pub struct PhaseConsts {
 }
 
 impl PhaseConsts {
+    /// The constants for asymmetry `g`, in (−1, 1).
     pub fn new(g: f64) -> Self {
         PhaseConsts {
             k: [(1.0 + g * g) as f32, (2.0 * g) as f32, ((1.0 - g * g) / (2.0 * std::f64::consts::PI)) as f32],

@@ -11,16 +11,22 @@ use std::path::PathBuf;
 #[derive(Debug, Clone, PartialEq)]
 pub struct SceneDesc {
     /// Metres per unit of the scene file's lengths (`units`). Every length here is already
-    /// in metres; the OBJ files and the `.chan` file are scaled by it when read.
+    /// in metres; the OBJ files and the `.chan` file are scaled by it when read. The length
+    /// defaults below are in these units too.
     pub units: f64,
     /// `[shot]`: frames and output names; `None` for a still.
     pub shot: Option<crate::shot::ShotDesc>,
+    /// `[camera]`: the pinhole camera (`camera_animation` moves it over a shot).
     pub camera: CameraDesc,
     /// `[[camera.keys]]` or `camera.chan`.
     pub camera_animation: crate::shot::CameraAnimation,
+    /// `[sun]`: the directional light.
     pub sun: SunDesc,
+    /// `[water]`: the medium below the surface.
     pub water: WaterDesc,
+    /// `[surface]`: where the water surface mesh comes from (required).
     pub surface: SurfaceDesc,
+    /// `[render]`: how rays cross and find the beams, threads, memory limit.
     pub render: RenderDesc,
     /// `[deep]`: how deep images are made, when one is written.
     pub deep: crate::deep::DeepSettings,
@@ -29,27 +35,35 @@ pub struct SceneDesc {
 /// `[camera]`: a pinhole camera under water (docs/model.md §2).
 #[derive(Debug, Clone, PartialEq)]
 pub struct CameraDesc {
+    /// The pinhole (m). Default [0, −5, 8].
     pub position: DVec3,
+    /// A point the camera looks at (m), not `position`. Default [0, 2, −2].
     pub look_at: DVec3,
+    /// The camera's up direction, any length, not parallel to the view. Default [0, 1, 0].
     pub up: DVec3,
-    /// Full vertical field of view, degrees, in (0, 180).
+    /// Full vertical field of view, degrees, in (0, 180). Default 50.
     pub vertical_fov_deg: f64,
+    /// Image width in pixels, in [1, 65536]. Default 960.
     pub width: usize,
+    /// Image height in pixels, in [1, 65536]. Default 540.
     pub height: usize,
-    /// No scattering is counted closer than this distance (m) to the camera.
+    /// No scattering is counted closer than this distance (m) to the camera. Default 0.
     pub near: f64,
-    /// View rays end at this depth along the view axis (m), if set.
+    /// View rays end at this depth along the view axis (m, > `near`), if set. Default: none.
     pub far: Option<f64>,
     /// Samples per pixel, stratified over the pixel (box filter); 1 = the pixel centre.
+    /// Default 1.
     pub spp: u32,
 }
 
 /// `[sun]`: a directional light.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SunDesc {
-    /// Unit direction the light travels (y < 0).
+    /// Unit direction the light travels (y < 0). Default: from elevation 60°, azimuth 0°
+    /// (the sun toward −z).
     pub direction: DVec3,
-    /// Irradiance on a plane perpendicular to the light, just above the water.
+    /// Irradiance E on a plane perpendicular to the light, just above the water (any linear
+    /// unit). Default [1, 1, 1].
     pub irradiance: Rgb,
     /// `[[sun.keys]]`, sorted by frame (empty: not animated).
     pub keys: Vec<crate::shot::anim::SunKey>,
@@ -58,14 +72,20 @@ pub struct SunDesc {
 /// `[water]`: the medium.
 #[derive(Debug, Clone, PartialEq)]
 pub struct WaterDesc {
+    /// Index of refraction, ≥ 1 (1: no refraction, no reflection). Default 1.33.
     pub ior: f64,
+    /// Absorption coefficient σa (1/m). Default [0.35, 0.07, 0.03].
     pub sigma_a: Rgb,
+    /// Scattering coefficient σs (1/m). Default [0.04, 0.05, 0.06].
     pub sigma_s: Rgb,
+    /// Henyey–Greenstein asymmetry g, in (−1, 1); 0 = isotropic, > 0 = forward. Default 0.8.
     pub phase_g: f64,
-    /// An opaque floor at y = -floor_depth where view rays end.
+    /// An opaque floor at y = -floor_depth where view rays end (m). Default: none.
     pub floor_depth: Option<f64>,
+    /// The radiometric model (docs/model.md §4, §5). Default "physical".
     pub model: Model,
-    /// The thesis's attenuation b (1/m), used by `model = "thesis"`.
+    /// The thesis's attenuation b (1/m), used by `model = "thesis"` (docs/model.md §5).
+    /// Default [0.0758, 0.02197, 0.0025].
     pub attenuation: Rgb,
 }
 
@@ -83,10 +103,14 @@ pub enum SurfaceDesc {
 /// `[render]`: how to render.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RenderDesc {
+    /// How view rays cross beam sides (docs/model.md §6). Default "exact".
     pub intersection: Intersection,
+    /// Most secant iterations per side crossing, in [1, 1000]; used by `Intersection::Secant`.
+    /// Default 32.
     pub max_iterations: u32,
+    /// How each ray finds the beams it may cross (docs/model.md §7). Default "bvh".
     pub accel: AccelKind,
-    /// Worker threads; 0 = one per core.
+    /// Worker threads; 0 = one per core. Default 0.
     pub threads: usize,
     /// The most memory a render may need (bytes); `None`: half the machine's.
     pub max_memory: Option<u64>,

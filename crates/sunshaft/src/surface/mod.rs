@@ -11,6 +11,7 @@ use glam::DVec3;
 /// with a distinct pair of indices becomes its own vertex).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Mesh {
+    /// Vertex positions (m).
     pub positions: Vec<DVec3>,
     /// Unit normals, one per position. Orientation is not yet fixed here: the beam builder
     /// flips each normal to face the sun (docs/model.md §2).
