@@ -8,6 +8,8 @@
 //! Under them all, [`base`] holds the types every stage speaks (colour, ray, interval, the
 //! scene's choices of model, intersection and finder), and imports nothing of the crate.
 
+#![deny(missing_docs, unreachable_pub)]
+
 pub mod accel;
 pub mod base;
 pub mod beam;

@@ -15,7 +15,9 @@ pub struct BeamSettings {
     pub sun_direction: DVec3,
     /// Sun irradiance E on a plane perpendicular to the light.
     pub irradiance: Rgb,
+    /// The water's index of refraction (≥ 1; `water.ior`, default 1.33).
     pub ior: f64,
+    /// The radiometric model (the physical one takes Fresnel transmission into the flux).
     pub model: Model,
     /// A height below which nothing is seen: a beam ends once all of it is below y = floor
     /// (the water's opaque floor, or the lowest point any view ray reaches: `scene::prepare`).
@@ -28,6 +30,7 @@ pub struct BeamSettings {
 /// The beams of a mesh, and what was skipped.
 #[derive(Debug, Clone, Default)]
 pub struct BeamBuild {
+    /// One beam per triangle that passed the checks, in the mesh's order.
     pub beams: Vec<Beam>,
     /// Triangles with (numerically) zero area: skipped.
     pub zero_area: usize,

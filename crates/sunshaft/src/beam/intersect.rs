@@ -22,7 +22,10 @@ pub enum SideMethod {
     /// The roots of the quadratic f(t) of eq. 4.4.
     Exact,
     /// The thesis's secant iteration on f(t) from t = 0 and t = 1.
-    Secant { max_iterations: u32 },
+    Secant {
+        /// The most secant steps per side (`render.max_iterations`, default 32).
+        max_iterations: u32,
+    },
 }
 
 impl SideMethod {

@@ -155,7 +155,9 @@ impl Beam {
 /// A point's coordinates in a beam: x = Σ λ_i (P_i + s t_i).
 #[derive(Debug, Clone, Copy)]
 pub struct Preimage {
+    /// The depth parameter s along the beam (scene units, 0 ≤ s ≤ s_max).
     pub s: f64,
+    /// The barycentric coordinates λ (each ≥ 0, summing to 1).
     pub lambda: [f64; 3],
     /// Local light direction d(λ) = Σ λ_i t_i (unnormalised, |d| ≤ 1).
     pub d: DVec3,
@@ -174,7 +176,9 @@ impl Preimage {
 /// At most three preimages (the roots of a cubic), in increasing s.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Preimages {
+    /// How many of `items` were filled (0 to 3).
     pub len: usize,
+    /// The preimages, in increasing s; `None` where a root lay outside the beam.
     pub items: [Option<Preimage>; 3],
 }
 

@@ -40,12 +40,17 @@ pub struct Sweep {
 /// monotonically from r0 to r1 (either way), inside the ray's range.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Piece {
+    /// Where the piece starts in s (scene units).
     pub s0: f64,
+    /// Where it ends in s (> s0).
     pub s1: f64,
+    /// The distance along the ray at s0.
     pub r0: f64,
+    /// The distance along the ray at s1.
     pub r1: f64,
-    /// Whether the piece ends (at s0, at s1) on the fold surface, where r(s) turns back.
+    /// Whether the piece ends at s0 on the fold surface, where r(s) turns back.
     pub fold0: bool,
+    /// Whether it ends at s1 on the fold surface.
     pub fold1: bool,
 }
 
