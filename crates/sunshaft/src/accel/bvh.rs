@@ -27,10 +27,9 @@ use glam::{DVec3, Vec3A as Vec3, Vec4};
 use rayon::prelude::*;
 
 /// Sideways spread of a beam within one segment, in units of its longest top edge. Short
-/// segments mean fewer false candidates and more boxes: 0.25 and growth 1.15 cost 12% less
-/// render time than 1 and 1.25 on the production frame, for 0.5 s more build time and
-/// 90 MB; with the diagonal slabs, 0.4 renders as fast as 0.25 and builds in 0.17 s
-/// instead of 0.25 s (BENCHMARKS.md).
+/// segments mean fewer false candidates and more boxes; with the diagonal slabs, 0.4 was
+/// measured the best trade of render time against build time and memory (the history is
+/// in BENCHMARKS.md, sixth pass).
 pub const SPREAD_EDGES: f64 = 0.4;
 /// Most segments per beam.
 pub const MAX_SEGMENTS: usize = 64;
@@ -79,7 +78,7 @@ struct Prim {
     /// The segment's range on the diagonal axes x' + z' and x' − z' (rounded outward and
     /// padded as the box): with the box, an octagon around it in x'z'. The ocean's triangles
     /// are half grid cells, which fill half their box; the diagonal cuts off the other half
-    /// (beam tests per ray 332 → 270 on the production frame, BENCHMARKS.md).
+    /// (a fifth fewer beam tests per ray on the production frame: BENCHMARKS.md).
     diag_lo: [f32; 2],
     diag_hi: [f32; 2],
     beam: u32,

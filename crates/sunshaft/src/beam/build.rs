@@ -42,9 +42,9 @@ pub struct BeamBuild {
 }
 
 /// Marks every triangle whose three corner positions (in any order) are those of an earlier
-/// triangle. Sorting (hash, index) pairs in parallel and comparing neighbours takes 7–12 ms
-/// for the production surface's 131,072 triangles on 2 cores (a hash set of the corners took
-/// 35–70 ms), of its 0.4–0.5 s preparation.
+/// triangle, by sorting (hash, index) pairs in parallel and comparing neighbours: linear in
+/// the triangles however many copies there are, and a few times faster than a hash set of
+/// the corners (BENCHMARKS.md).
 fn duplicate_triangles(mesh: &Mesh) -> Vec<bool> {
     let key = |tri: &[u32; 3]| {
         // -0.0 and 0.0 are one position.

@@ -17,11 +17,10 @@ use super::atomic::write_atomic;
 use crate::{Error, Result};
 
 /// Writes `image` as an OpenEXR scanline file with channels R, G, B, A as 32-bit float, linear,
-/// A = 0 everywhere (the god rays are additive light; docs/model.md §8 says deep samples have A = 0 so
-/// that flattening the deep image gives the flat one). Lossless PIZ compression (scanlines,
-/// 32 per block): on the production frame's 1920×1080 it writes 19.5 MB in 0.30 s where ZIP
-/// (16 lines) writes 23.7 MB in 0.42 s on 2 cores (BENCHMARKS.md); every OpenEXR reader
-/// (Nuke, oiiotool, exrheader) reads it. Written with [`write_atomic`], so a failure never
+/// A = 0 everywhere (the god rays are additive light; docs/model.md §8: deep samples have
+/// A = 0 too, so that flattening the deep image gives the flat one). Lossless PIZ
+/// compression (scanlines, 32 per block): smaller and faster to write than ZIP on these
+/// images (BENCHMARKS.md); every OpenEXR reader (Nuke, oiiotool, exrheader) reads it. Written with [`write_atomic`], so a failure never
 /// leaves a partial file.
 pub fn write_exr(path: &Path, image: &Image) -> Result<()> {
     check_size(path, image)?;

@@ -89,8 +89,8 @@ pub fn unrle(coded: &[u8], expected: usize) -> Option<Vec<u8>> {
     (out.len() == expected).then_some(out)
 }
 
-/// A zlib stream of `data`, at level 4 (OpenEXR's default; level 1 measured 6% faster on
-/// the whole deep job and 23% larger files).
+/// A zlib stream of `data`, at level 4 (OpenEXR's default; level 1 trades a few percent of
+/// the deep job for a quarter larger files: BENCHMARKS.md).
 pub fn deflate(data: &[u8]) -> Vec<u8> {
     let mut e = flate2::write::ZlibEncoder::new(Vec::with_capacity(data.len() / 2 + 64), flate2::Compression::new(4));
     // Writing into a Vec cannot fail.
