@@ -2,23 +2,30 @@
 //! ([`S16`]): the packet kernel at N = 8.
 //!
 //! Soundness (see the parent module): an [`Avx512`] is made only by [`Avx512::detect`],
-//! which checks the CPU for AVX-512F and FMA; `D8` and `S16` values only from an `Avx512`
+//! which checks the CPU for AVX-512F, AVX2 and FMA; `D8` and `S16` values only from an `Avx512`
 //! or from other such values. So where one exists the CPU has AVX-512F and FMA, the
 //! instructions of every `unsafe` block below. A [`K8`] is a plain bit mask (what AVX-512
 //! compares give), so its own operations are integer operations; `select` takes `D8`s.
 
+use super::avx2::Avx2;
 use super::{ExpLanes, Isa, Lanes, Mask, Narrow, binary, bit_mask_ops, x86_width};
 use std::arch::x86_64::*;
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
-/// Proof that the CPU has AVX-512F and FMA.
+/// Proof that the CPU has AVX-512F, and AVX2 and FMA (the AVX2 token it holds).
 #[derive(Debug, Clone, Copy)]
-pub struct Avx512(());
+pub struct Avx512(Avx2);
 
 impl Avx512 {
-    /// The token, where the CPU has AVX-512F and FMA.
+    /// The token, where the CPU has AVX-512F, AVX2 and FMA.
     pub fn detect() -> Option<Avx512> {
-        (std::is_x86_feature_detected!("avx512f") && std::is_x86_feature_detected!("fma")).then_some(Avx512(()))
+        Avx2::detect().filter(|_| std::is_x86_feature_detected!("avx512f")).map(Avx512)
+    }
+
+    /// The AVX2 token (for the hierarchy's eight-ray box test), with no detection.
+    #[inline(always)]
+    pub fn avx2(self) -> Avx2 {
+        self.0
     }
 }
 

@@ -390,7 +390,7 @@ impl Path {
         match self {
             Path::Scalar(_) => None,
             Path::Avx2(t) => Some(t),
-            Path::Avx512(_) => Avx2::detect(),
+            Path::Avx512(t) => Some(t.avx2()),
         }
     }
 
