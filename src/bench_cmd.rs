@@ -53,10 +53,10 @@ fn production(model: &str, width: usize, height: usize) -> Vec<String> {
 /// One timed render.
 struct Run {
     triangles: usize,
-    /// Seconds: the whole preparation (surface, beams, BVH, views), of it the beams and
-    /// the BVH, the render, and writing the EXR (0 where not written).
+    /// Seconds: the whole preparation (surface, beams, BVH, views), its steps, the render,
+    /// and writing the EXR (0 where not written).
     load: f64,
-    build: (f64, f64),
+    build: sunshaft::scene::PrepareTimes,
     render: f64,
     write: f64,
     totals: RayTotals,
@@ -87,7 +87,7 @@ fn run_to(overrides: &[String], threads: usize, exr: Option<&std::path::Path>) -
         }
         None => 0.0,
     };
-    Ok(Run { triangles: scene.triangles, load, build: scene.build_seconds, render, write, totals, image })
+    Ok(Run { triangles: scene.triangles, load, build: scene.times, render, write, totals, image })
 }
 
 fn run(overrides: &[String], threads: usize) -> Result<Run> {
@@ -133,7 +133,7 @@ pub fn run_bench(args: BenchArgs) -> Result<()> {
             stride * stride
         );
         println!(
-            "model      triangles  prepare  (beams, BVH)      render (1920×1080)  EXR write  whole job  rays/s      tests/ray  crossings/ray  scalar path  lane use"
+            "model      triangles  prepare  (surface, beams, BVH, views, other)  render (1920×1080)  EXR write  whole job  rays/s      tests/ray  crossings/ray  scalar path  lane use"
         );
         let dir = tempfile::tempdir()?;
         for model in ["physical", "thesis"] {
@@ -142,11 +142,14 @@ pub fn run_bench(args: BenchArgs) -> Result<()> {
             let full = r.render * (stride * stride) as f64;
             let per_ray = |x: u64| x as f64 / r.totals.rays.max(1) as f64;
             println!(
-                "{model:<10} {:>9}  {:>5.2} s  ({:.2} s, {:.2} s)  {:>16.2} s  {:>7.2} s  {:>7.2} s  {:>10.0}  {:>9.1}  {:>13.1}  {:>10.1}%  {:>7.1}%",
+                "{model:<10} {:>9}  {:>5.3} s  ({:.3}, {:.3}, {:.3}, {:.3}, {:.3} s)  {:>17.2} s  {:>7.2} s  {:>7.2} s  {:>10.0}  {:>9.1}  {:>13.1}  {:>10.1}%  {:>7.1}%",
                 r.triangles,
                 r.load,
-                r.build.0,
-                r.build.1,
+                r.build.mesh,
+                r.build.beams,
+                r.build.accel,
+                r.build.views,
+                r.build.other,
                 full,
                 r.write,
                 r.job() + r.render * ((stride * stride) as f64 - 1.0),
@@ -183,8 +186,11 @@ pub fn run_bench(args: BenchArgs) -> Result<()> {
             let brute = run(&base(&["render.accel=none", "render.intersection=secant"]), args.threads)?;
             let ours = run(&base(&["render.accel=bvh", "render.intersection=exact"]), args.threads)?;
             println!("thesis method (accel = none, secant): {:.2} s", brute.render);
-            println!("sunshaft      (accel = bvh, exact):   {:.3} s (+ {:.3} s BVH build)", ours.render, ours.build.1);
-            println!("ratio: {:.0}×", brute.render / (ours.render + ours.build.1));
+            println!(
+                "sunshaft      (accel = bvh, exact):   {:.3} s (+ {:.3} s BVH build)",
+                ours.render, ours.build.accel
+            );
+            println!("ratio: {:.0}×", brute.render / (ours.render + ours.build.accel));
             // The two methods compute the same image but where the secant iteration does not
             // converge in `max_iterations` steps: that side counts as not crossed (as in the
             // thesis, §4), and the pixel pairs its stretches wrongly (BENCHMARKS.md).

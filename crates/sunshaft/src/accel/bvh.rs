@@ -44,6 +44,12 @@ struct Aabb {
     hi: Vec3,
 }
 
+impl Prim {
+    /// A value to fill a vector with before the real boxes are written over it.
+    const PLACEHOLDER: Prim =
+        Prim { bounds: Aabb::EMPTY, diag_lo: [0.0; 2], diag_hi: [0.0; 2], beam: 0, s0: 0.0, s1: 0.0 };
+}
+
 impl Aabb {
     const EMPTY: Aabb = Aabb { lo: Vec3::splat(f32::INFINITY), hi: Vec3::splat(f32::NEG_INFINITY) };
 
@@ -131,25 +137,30 @@ impl Bvh {
     /// mean beam direction, y < 0) is vertical.
     pub fn build(beams: &[Beam], axis: DVec3) -> Self {
         let shear = if axis.y < 0.0 { (axis.x / axis.y, axis.z / axis.y) } else { (0.0, 0.0) };
-        // In chunks of beams, each into its own vector, then one copy into place: no
-        // reallocation as the list grows (rayon's `flat_map_iter(..).collect()` grew and
-        // copied it, most of the build on small scenes).
-        const CHUNK: usize = 2048;
-        let chunks: Vec<Vec<Prim>> = beams
-            .par_chunks(CHUNK)
-            .enumerate()
-            .map(|(c, chunk)| {
-                let mut out = Vec::with_capacity(chunk.len() * 8);
-                for (k, b) in chunk.iter().enumerate() {
-                    segment_prims(b, (c * CHUNK + k) as u32, shear, &mut out);
-                }
-                out
-            })
-            .collect();
-        let mut prims = Vec::with_capacity(chunks.iter().map(Vec::len).sum());
-        for chunk in chunks {
-            prims.extend_from_slice(&chunk);
+        // Each beam's segment count first (cheap), then every segment box written straight
+        // into its place in one vector, chunks of beams in parallel: no vector grows or is
+        // copied (growing and copying per-chunk vectors, and faulting in their pages, was
+        // a third of the build: BENCHMARKS.md, preparation).
+        const CHUNK: usize = 1024;
+        let plans: Vec<Plan> = beams.par_iter().map(|b| Plan::new(b, shear)).collect();
+        let total = plans.iter().map(|p| p.segments()).sum();
+        let mut prims = Vec::with_capacity(total);
+        prims.par_extend(rayon::iter::repeat_n(Prim::PLACEHOLDER, total));
+        let mut rest = prims.as_mut_slice();
+        let mut jobs = Vec::with_capacity(beams.len().div_ceil(CHUNK));
+        for (c, chunk) in plans.chunks(CHUNK).enumerate() {
+            let (here, tail) = rest.split_at_mut(chunk.iter().map(Plan::segments).sum());
+            jobs.push((c * CHUNK, chunk, here));
+            rest = tail;
         }
+        jobs.into_par_iter().for_each(|(first, chunk, out)| {
+            let mut at = 0;
+            for (k, plan) in chunk.iter().enumerate() {
+                let n = plan.segments();
+                segment_prims(&beams[first + k], (first + k) as u32, shear, plan, &mut out[at..at + n]);
+                at += n;
+            }
+        });
         let nodes = if prims.is_empty() { Vec::new() } else { collapse(&build(&mut prims)) };
         Bvh { nodes, prims, beams: beams.len(), shear }
     }
@@ -248,18 +259,25 @@ fn collapse(bin: &[Node]) -> Vec<Node4> {
 fn collapse_into(bin: &[Node], root: usize, out: &mut Vec<Node4>) -> u32 {
     let me = out.len();
     out.push(Node4 { lo: [Vec4::ZERO; 3], hi: [Vec4::ZERO; 3], child: [0; 4], count: [EMPTY_LANE; 4] });
-    let mut kids: Vec<usize> =
-        if bin[root].count > 0 { vec![root] } else { vec![bin[root].first as usize, bin[root].first as usize + 1] };
-    while kids.len() < 4 {
-        let open = kids
+    // Up to four descendants, on the stack (a heap vector per node was a third of the
+    // collapse).
+    let (mut kids, mut n) = ([root; 4], 1);
+    if bin[root].count == 0 {
+        (kids[0], kids[1], n) = (bin[root].first as usize, bin[root].first as usize + 1, 2);
+    }
+    while n < 4 {
+        let open = kids[..n]
             .iter()
             .enumerate()
             .filter(|(_, k)| bin[**k].count == 0)
             .max_by(|a, b| bin[*a.1].bounds.area().total_cmp(&bin[*b.1].bounds.area()));
         let Some((at, &k)) = open else { break };
-        kids.swap_remove(at);
-        kids.extend([bin[k].first as usize, bin[k].first as usize + 1]);
+        // As `swap_remove` then `extend`: the last kid moves into the opened one's place.
+        kids[at] = kids[n - 1];
+        (kids[n - 1], kids[n]) = (bin[k].first as usize, bin[k].first as usize + 1);
+        n += 1;
     }
+    let kids = &kids[..n];
     let mut node = out[me];
     let (mut lo, mut hi) = ([[f32::INFINITY; 4]; 3], [[f32::NEG_INFINITY; 4]; 3]);
     for (lane, &k) in kids.iter().enumerate() {
@@ -282,48 +300,71 @@ fn collapse_into(bin: &[Node], root: usize, out: &mut Vec<Node4>) -> u32 {
     me as u32
 }
 
-/// The segment boxes of beam `b` (index `beam`), appended to `out`: each bounded by the
-/// caustic triangles at its two ends (each computed once, in the sheared frame), on the
-/// axes and on the diagonals x' ± z'.
-fn segment_prims(b: &Beam, beam: u32, shear: (f64, f64), out: &mut Vec<Prim>) {
-    let edge = (0..3).map(|k| (b.p()[(k + 1) % 3] - b.p()[k]).length()).fold(0.0, f64::max);
-    // Sideways growth per unit s in the sheared frame: how far the vertex directions are
-    // from vertical and from each other.
-    let t = b.t().map(|t| shear_point(t, shear));
-    let spread = t
-        .iter()
-        .map(|ti| DVec3::new(ti.x, 0.0, ti.z).length())
-        .chain((0..3).map(|k| (t[k] - t[(k + 1) % 3]).length()))
-        .fold(0.0, f64::max);
-    let (cuts, n) = segment_cuts(b.s_max(), SPREAD_EDGES * edge / spread.max(1e-300));
-    // Per cut: the box and the diagonal ranges of its caustic triangle.
+/// Where a beam's segments are cut along s (`segment_cuts`), found before the boxes so
+/// that every beam's boxes can be written straight into their place.
+struct Plan {
+    /// The first segment's length (`segment_cuts`).
+    first: f64,
+    /// Cuts (segments + 1).
+    n: usize,
+}
+
+impl Plan {
+    fn new(b: &Beam, shear: (f64, f64)) -> Self {
+        let edge = (0..3).map(|k| (b.p()[(k + 1) % 3] - b.p()[k]).length()).fold(0.0, f64::max);
+        // Sideways growth per unit s in the sheared frame: how far the vertex directions are
+        // from vertical and from each other.
+        let t = b.t().map(|t| shear_point(t, shear));
+        let spread = t
+            .iter()
+            .map(|ti| DVec3::new(ti.x, 0.0, ti.z).length())
+            .chain((0..3).map(|k| (t[k] - t[(k + 1) % 3]).length()))
+            .fold(0.0, f64::max);
+        let first = SPREAD_EDGES * edge / spread.max(1e-300);
+        Plan { first, n: segment_cuts(b.s_max(), first).1 }
+    }
+
+    /// How many segment boxes the beam gets.
+    fn segments(&self) -> usize {
+        self.n - 1
+    }
+}
+
+/// The segment boxes of beam `b` (index `beam`) at the cuts of `plan`, into `out` (one per
+/// segment): each bounded by the caustic triangles at its two ends (each computed once, in
+/// the sheared frame), on the axes and on the diagonals x' ± z'.
+fn segment_prims(b: &Beam, beam: u32, shear: (f64, f64), plan: &Plan, out: &mut [Prim]) {
+    let (cuts, _) = segment_cuts(b.s_max(), plan.first);
+    let ((kx, kz), p, t) = (shear, b.p(), b.t());
+    // Per cut: the lows and highs of its caustic triangle's vertices on x', y, z', x' + z'
+    // and x' − z' (plain arrays, which the compiler keeps in registers).
     let bounds = |s: f64| {
-        let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
-        let (mut d_lo, mut d_hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-        for v in b.caustic_triangle(s) {
-            let v = shear_point(v, shear);
-            (lo, hi) = (lo.min(v), hi.max(v));
-            for (k, d) in [v.x + v.z, v.x - v.z].into_iter().enumerate() {
-                (d_lo[k], d_hi[k]) = (d_lo[k].min(d), d_hi[k].max(d));
+        let (mut lo, mut hi) = ([f64::INFINITY; 5], [f64::NEG_INFINITY; 5]);
+        for i in 0..3 {
+            // The vertex P_i + s t_i (`Beam::caustic_triangle`), sheared (`shear_point`).
+            let v = p[i] + s * t[i];
+            let (x, z) = (v.x - kx * v.y, v.z - kz * v.y);
+            let c = [x, v.y, z, x + z, x - z];
+            for a in 0..5 {
+                (lo[a], hi[a]) = (lo[a].min(c[a]), hi[a].max(c[a]));
             }
         }
-        (lo, hi, d_lo, d_hi)
+        (lo, hi)
     };
     let mut above = bounds(cuts[0]);
-    for k in 0..n - 1 {
+    for (k, slot) in out.iter_mut().enumerate() {
         let below = bounds(cuts[k + 1]);
-        let (lo, hi) = (above.0.min(below.0), above.1.max(below.1));
-        let d_lo = [above.2[0].min(below.2[0]), above.2[1].min(below.2[1])];
-        let d_hi = [above.3[0].max(below.3[0]), above.3[1].max(below.3[1])];
-        let pad = |k: usize| 1e-5 * (1.0 + d_lo[k].abs().max(d_hi[k].abs()));
-        out.push(Prim {
-            bounds: Aabb::from_f64(lo, hi),
-            diag_lo: [0, 1].map(|k| round_down(d_lo[k] - pad(k))),
-            diag_hi: [0, 1].map(|k| round_up(d_hi[k] + pad(k))),
+        let lo: [f64; 5] = std::array::from_fn(|a| above.0[a].min(below.0[a]));
+        let hi: [f64; 5] = std::array::from_fn(|a| above.1[a].max(below.1[a]));
+        let pad = |a: usize| 1e-5 * (1.0 + lo[a].abs().max(hi[a].abs()));
+        *slot = Prim {
+            bounds: Aabb::from_f64(DVec3::new(lo[0], lo[1], lo[2]), DVec3::new(hi[0], hi[1], hi[2])),
+            diag_lo: [3, 4].map(|a| round_down(lo[a] - pad(a))),
+            diag_hi: [3, 4].map(|a| round_up(hi[a] + pad(a))),
             beam,
             s0: round_down(cuts[k]),
             s1: round_up(cuts[k + 1]),
-        });
+        };
         above = below;
     }
 }
@@ -350,13 +391,17 @@ fn segment_cuts(s_max: f64, first: f64) -> ([f64; MAX_SEGMENTS + 1], usize) {
 /// The largest f32 ≤ v.
 fn round_down(v: f64) -> f32 {
     let f = v as f32;
-    if f as f64 > v { f.next_down() } else { f }
+    // Both sides computed, then chosen: a select, not a branch (which half the boxes' ends
+    // take is random, and the mispredictions were a fifth of the boxes' cost).
+    let below = f.next_down();
+    if f as f64 > v { below } else { f }
 }
 
 /// The smallest f32 ≥ v.
 fn round_up(v: f64) -> f32 {
     let f = v as f32;
-    if (f as f64) < v { f.next_up() } else { f }
+    let above = f.next_up();
+    if (f as f64) < v { above } else { f }
 }
 
 /// The binary hierarchy over `prims` (reordered into leaf order), root first: recursive

@@ -101,13 +101,19 @@ pub fn build_beams(mesh: &Mesh, settings: &BeamSettings) -> BeamBuild {
         .collect();
     let transmit: Vec<f64> = normals.par_iter().map(|&n| fresnel_transmittance(-n.dot(omega), settings.ior)).collect();
 
+    /// What becomes of a triangle: its beam's vertex indices (ordered upward) and flux, or
+    /// why it has none.
     enum Outcome {
-        Beam(Box<Beam>),
+        Beam([usize; 3], Rgb),
         ZeroArea,
         FacingAway,
         Duplicate,
     }
     let duplicate = duplicate_triangles(mesh);
+    // Two passes: which triangles get a beam (a few products each), then the beams, built
+    // straight into their place in one vector (an indexed parallel collect: no per-beam
+    // allocation and no copy of the ~60 MB of beams, which cost more than the beams'
+    // arithmetic: BENCHMARKS.md, preparation).
     let outcomes: Vec<Outcome> = mesh
         .triangles
         .par_iter()
@@ -133,25 +139,22 @@ pub fn build_beams(mesh: &Mesh, settings: &BeamSettings) -> BeamBuild {
                 return Outcome::FacingAway;
             }
             let t_mean = idx.iter().map(|&i| transmit[i]).sum::<f64>() / 3.0;
-            let beam = make_beam(
-                idx.map(|i| mesh.positions[i]),
-                idx.map(|i| refracted[i]),
-                settings.irradiance * (t_mean * cos_flux),
-                settings,
-            );
-            Outcome::Beam(Box::new(beam))
+            Outcome::Beam(idx, settings.irradiance * (t_mean * cos_flux))
         })
         .collect();
-
     let mut out = BeamBuild::default();
-    for o in outcomes {
+    let mut kept = Vec::with_capacity(outcomes.len());
+    for o in &outcomes {
         match o {
-            Outcome::Beam(b) => out.beams.push(*b),
+            Outcome::Beam(idx, flux) => kept.push((*idx, *flux)),
             Outcome::ZeroArea => out.zero_area += 1,
             Outcome::FacingAway => out.facing_away += 1,
             Outcome::Duplicate => out.duplicates += 1,
         }
     }
+    kept.par_iter()
+        .map(|&(idx, flux)| make_beam(idx.map(|i| mesh.positions[i]), idx.map(|i| refracted[i]), flux, settings))
+        .collect_into_vec(&mut out.beams);
     out
 }
 

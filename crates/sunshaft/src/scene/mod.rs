@@ -11,4 +11,4 @@ pub mod reach;
 
 pub use camera::Camera;
 pub use desc::*;
-pub use prepare::{Scene, TAU_CUTOFF, load_mesh};
+pub use prepare::{PrepareTimes, Scene, TAU_CUTOFF, load_mesh};

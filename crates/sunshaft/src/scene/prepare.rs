@@ -57,8 +57,25 @@ pub struct Scene {
     pub surface_bounds: Option<Bounds>,
     /// The box holding every beam ([`Bounds::of_beams`]); `None` when there are none.
     pub beam_bounds: Option<Bounds>,
-    /// Seconds spent building the beams and the finder (for the benchmarks).
-    pub build_seconds: (f64, f64),
+    /// Seconds each step of the preparation took (for the benchmarks).
+    pub times: PrepareTimes,
+}
+
+/// Seconds each step of loading and preparing a scene took (wall clock; for the benchmarks,
+/// which print them).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PrepareTimes {
+    /// Reading or generating the surface mesh (the OBJ reader, or the ocean's FFT and mesh).
+    pub mesh: f64,
+    /// Building the beams ([`build_beams`]).
+    pub beams: f64,
+    /// Building the finder ([`Accel::build`]).
+    pub accel: f64,
+    /// The camera's per-beam data ([`Viewed`], whether the camera is inside each beam),
+    /// computed side by side with the finder (the two overlap in time).
+    pub views: f64,
+    /// Everything else: the checks that need the mesh, bounds, diagnostics.
+    pub other: f64,
 }
 
 /// Reads or generates the surface mesh a scene asks for, in metres (an OBJ file's positions
@@ -89,8 +106,10 @@ impl Scene {
     pub fn load(desc: SceneDesc) -> Result<Scene> {
         super::limits::check(&desc)?;
         let mut warnings = Vec::new();
-        let mesh = load_mesh(&desc.surface, desc.units, &mut warnings)?;
+        let (mesh, mesh_seconds) = timed(|| load_mesh(&desc.surface, desc.units, &mut warnings));
+        let mesh = mesh?;
         let mut scene = Scene::prepare(desc, &mesh)?;
+        scene.times.mesh = mesh_seconds;
         warnings.append(&mut scene.warnings);
         scene.warnings = warnings;
         Ok(scene)
@@ -99,6 +118,7 @@ impl Scene {
     /// Prepares `desc` with an already loaded `mesh`: validates what needs the mesh (the
     /// camera under the surface), builds the beams and the finder.
     pub fn prepare(desc: SceneDesc, mesh: &Mesh) -> Result<Scene> {
+        let start = std::time::Instant::now();
         let w = &desc.water;
         let medium = match w.model {
             Model::Physical => Medium {
@@ -146,9 +166,7 @@ impl Scene {
             floor,
             s_cutoff: cutoff,
         };
-        let clock = std::time::Instant::now();
-        let built = build_beams(mesh, &settings);
-        let beams_seconds = clock.elapsed().as_secs_f64();
+        let (built, beams_seconds) = timed(|| build_beams(mesh, &settings));
         let mut warnings = Vec::new();
         if built.zero_area > 0 {
             warnings.push(format!("skipped {} zero-area triangle(s)", built.zero_area));
@@ -161,13 +179,13 @@ impl Scene {
         }
         // The beams' mean direction: the sun refracted by a flat surface.
         let axis = crate::beam::optics::refract(desc.sun.direction, DVec3::Y, 1.0 / w.ior).unwrap_or(DVec3::NEG_Y);
-        let clock = std::time::Instant::now();
-        let accel = Accel::build(&built.beams, desc.render.accel, axis);
-        let accel_seconds = clock.elapsed().as_secs_f64();
+        // The finder and the camera's per-beam data side by side: each is parallel, and
+        // each fills the other's sequential stretches (the finder's top split, its collapse).
+        let ((accel, accel_seconds), ((camera_inside, views), views_seconds)) = rayon::join(
+            || timed(|| Accel::build(&built.beams, desc.render.accel, axis)),
+            || timed(|| camera_views(&built.beams, cam)),
+        );
         let y_top = mesh.positions.iter().map(|p| p.y).fold(f64::NEG_INFINITY, f64::max);
-        let camera_inside = (cam.near == 0.0)
-            .then(|| built.beams.par_iter().map(|b| b.preimages(cam.position).iter().next().is_some()).collect());
-        let views = built.beams.par_iter().map(|b| Viewed::new(b, cam.position)).collect();
         let beam_bounds = Bounds::of_beams(&built.beams);
         let mut scene = Scene {
             camera_inside,
@@ -184,12 +202,19 @@ impl Scene {
             triangles: mesh.triangles.len(),
             surface_bounds: Bounds::of(mesh.positions.iter().copied()),
             beam_bounds,
-            build_seconds: (beams_seconds, accel_seconds),
+            times: PrepareTimes {
+                beams: beams_seconds,
+                accel: accel_seconds,
+                views: views_seconds,
+                ..Default::default()
+            },
             desc,
         };
         if let Some(w) = super::reach::unreachable(&scene) {
             scene.warnings.push(w);
         }
+        let t = &mut scene.times;
+        t.other = start.elapsed().as_secs_f64() - (t.beams + t.accel.max(t.views));
         Ok(scene)
     }
 
@@ -217,6 +242,20 @@ impl Scene {
         }
         Ray { origin, dir, r_min: self.camera.near, r_max: r_max.max(self.camera.near) }
     }
+}
+
+/// `f()` and the seconds it took.
+fn timed<T>(f: impl FnOnce() -> T) -> (T, f64) {
+    let clock = std::time::Instant::now();
+    (f(), clock.elapsed().as_secs_f64())
+}
+
+/// What the sweep precomputes per beam for rays from the camera: whether the camera lies in
+/// each beam (when every view ray starts at it, `near` = 0), and each beam seen from it.
+fn camera_views(beams: &[Beam], cam: &super::CameraDesc) -> (Option<Vec<bool>>, Vec<Viewed>) {
+    let camera_inside = (cam.near == 0.0)
+        .then(|| beams.par_iter().map(|b| b.preimages(cam.position).iter().next().is_some()).collect());
+    (camera_inside, beams.par_iter().map(|b| Viewed::new(b, cam.position)).collect())
 }
 
 /// The lowest height a view ray reaches (or none): the floor, the camera's own height when
