@@ -17,7 +17,7 @@ pub struct BenchArgs {
     #[arg(long, default_value_t = 1)]
     pub stride: usize,
     /// Which parts to run.
-    #[arg(long, value_delimiter = ',', default_value = "production,ratio,scaling,deep")]
+    #[arg(long, value_delimiter = ',', default_value = "production,preview,ratio,scaling,deep")]
     pub parts: Vec<String>,
     /// Worker threads (0 = one per core).
     #[arg(long, default_value_t = 0)]
@@ -207,6 +207,9 @@ pub fn run_bench(args: BenchArgs) -> Result<()> {
             );
         }
     }
+    if want("preview") {
+        preview_part(&args)?;
+    }
     if want("deep") {
         deep_part(&args)?;
     }
@@ -239,6 +242,56 @@ pub fn run_bench(args: BenchArgs) -> Result<()> {
             exponent(&by_pixels)
         );
     }
+    Ok(())
+}
+
+/// The preview part: the production surface at 480×270 (physical), the whole job as
+/// `sunshaft render` does it (preparation, render, EXR and PNG written; less process start
+/// and parsing), then the same frame from five other cameras on the prepared beams
+/// (`Scene::with_camera`: per-camera data, render, EXR and PNG), as an artist's preview
+/// loop re-renders when the camera moves.
+fn preview_part(args: &BenchArgs) -> Result<()> {
+    println!("\n## Preview: the production surface at 480×270 (physical)");
+    let dir = tempfile::tempdir()?;
+    let pool = sunshaft::render::thread_pool(args.threads)?;
+    let write = |image: &sunshaft::output::Image| -> Result<()> {
+        sunshaft::output::exr::write_exr(&dir.path().join("preview.exr"), image)?;
+        // `sunshaft render`'s default exposure (one stop).
+        let preview = sunshaft::output::png::Preview { exposure: 1.0 };
+        sunshaft::output::png::write_png(&dir.path().join("preview.png"), image, &preview)?;
+        Ok(())
+    };
+    let clock = Instant::now();
+    let scene = Scene::load(file::default_scene(&production("physical", 480, 270))?)?;
+    let prepared = clock.elapsed().as_secs_f64();
+    let (image, _) = sunshaft::render::render_rows_in(&pool, &scene, 0..270, &|_, _| {})?;
+    let rendered = clock.elapsed().as_secs_f64();
+    write(&image)?;
+    let job = clock.elapsed().as_secs_f64();
+    println!(
+        "fresh:        whole job {job:.3} s (preparation {prepared:.3} s, render {:.3} s, EXR + PNG {:.3} s)",
+        rendered - prepared,
+        job - rendered
+    );
+    let mut times = Vec::new();
+    for k in 1..=5 {
+        // The camera turns and rises a little each time (its beams stay deep enough).
+        let a = 0.1 * k as f64;
+        let mut cam = scene.desc.camera.clone();
+        cam.position.y += 0.2 * k as f64;
+        cam.look_at = cam.position;
+        (cam.look_at.x, cam.look_at.y, cam.look_at.z) =
+            (cam.look_at.x + a.sin(), cam.look_at.y + 0.5, cam.look_at.z - 0.866 * a.cos());
+        let clock = Instant::now();
+        let moved = scene.with_camera(cam)?;
+        let prepared = clock.elapsed().as_secs_f64();
+        let (image, _) = sunshaft::render::render_rows_in(&pool, &moved, 0..270, &|_, _| {})?;
+        write(&image)?;
+        times.push((clock.elapsed().as_secs_f64(), prepared));
+    }
+    times.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let (median, prepared) = times[times.len() / 2];
+    println!("camera moved: whole job {median:.3} s (median of 5; its per-camera preparation {prepared:.3} s)");
     Ok(())
 }
 

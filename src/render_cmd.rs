@@ -61,6 +61,12 @@ pub struct RenderArgs {
     /// the frame's file (`sunshaft merge` joins them).
     #[arg(long, value_name = "I/N")]
     pub tile: Option<String>,
+    /// A preview loop: render the still, then watch the scene file and render it again each
+    /// time it changes, until Ctrl-C. Where only `[camera]` changed, the beams and their
+    /// finder are kept (only the camera's own data is prepared again); a file that does not
+    /// parse is reported and the loop waits for the next change.
+    #[arg(long, conflicts_with_all = ["deep", "tile", "frames"])]
+    pub preview: bool,
 }
 
 pub fn run(args: RenderArgs) -> Result<()> {
@@ -85,6 +91,9 @@ pub fn run(args: RenderArgs) -> Result<()> {
     };
     let options = ShotOptions { frames, output: args.output.clone(), deep: args.deep.clone() };
     let shot = Shot::new(desc, options)?;
+    if args.preview && (args.scene.is_none() || !shot.still) {
+        anyhow::bail!("--preview watches the file of a still: name a scene file without a [shot]");
+    }
     if !shot.still || tile.is_some() {
         if args.png.is_some() {
             anyhow::bail!("--png names one file; a shot writes a preview of each frame with `shot.preview = true`");
@@ -183,7 +192,91 @@ pub fn run(args: RenderArgs) -> Result<()> {
             eprintln!("sunshaft: {}", describe_deep(path, stats));
         }
     }
+    if args.preview {
+        return preview_loop(&args, scene, threads, &output, png_path.as_deref());
+    }
     Ok(())
+}
+
+/// `--preview`: after the first render, reads the scene file every 0.1 s and renders it
+/// again (EXR and PNG, each written atomically) whenever its text changes (the text, not
+/// the modification time: a file read while an editor was still writing it is read again
+/// once complete, whatever the clock's resolution), until a signal ends the process (see
+/// `interrupt`: it waits for a write in progress).
+fn preview_loop(args: &RenderArgs, scene: Scene, threads: usize, output: &Path, png_path: Option<&Path>) -> Result<()> {
+    let pool = sunshaft::render::thread_pool(threads)?;
+    let path = args.scene.as_deref().context("--preview needs a scene file")?;
+    let text = || std::fs::read(path).ok();
+    let say = |line: String| {
+        if !args.quiet {
+            eprintln!("sunshaft: preview: {line}");
+        }
+    };
+    say(format!("watching {} for changes (Ctrl-C ends)", path.display()));
+    let (mut stamp, mut scene) = (text(), Some(scene));
+    loop {
+        std::thread::sleep(std::time::Duration::from_millis(100));
+        let now = text();
+        if now == stamp {
+            continue;
+        }
+        stamp = now;
+        let clock = Instant::now();
+        let options = ShotOptions { frames: None, output: None, deep: None };
+        let desc = match file::load_scene(path, &args.set).and_then(|d| Shot::new(d, options)) {
+            Ok(shot) if !shot.still => {
+                say(format!("{}: a [shot] is not previewed; waiting for the next change", path.display()));
+                continue;
+            }
+            Ok(shot) => shot.frame(1),
+            Err(e) => Err(e),
+        };
+        let desc = match desc {
+            Ok(d) => d,
+            Err(e) => {
+                say(format!("{e}; waiting for the next change"));
+                continue;
+            }
+        };
+        // Only the camera changed: the beams and finder serve it (`Scene::with_camera`).
+        // Otherwise the old scene goes before the new one is built (one in memory).
+        let next = match scene.take() {
+            Some(old) if old.desc.same_but_camera(&desc) => {
+                let next = old.with_camera(desc.camera);
+                let reused = next.as_ref().is_ok_and(|n| std::sync::Arc::ptr_eq(&n.beams, &old.beams));
+                next.map(|n| (n, reused))
+            }
+            _ => Scene::load(desc).map(|n| (n, false)),
+        };
+        let (next, reused) = match next {
+            Ok(n) => n,
+            Err(e) => {
+                say(format!("{e}; waiting for the next change"));
+                continue;
+            }
+        };
+        let prepared = clock.elapsed().as_secs_f64();
+        let rows = 0..next.camera.height;
+        let (image, _) = sunshaft::render::render_rows_in(&pool, &next, rows, &|_, _| {})?;
+        let exr_name = output.display().to_string();
+        let png_name = png_path.map(|p| p.display().to_string());
+        crate::interrupt::begin_writing();
+        exr::write_exr(output, &image).with_context(|| format!("writing {exr_name}"))?;
+        crate::interrupt::after_write(std::slice::from_ref(&exr_name), png_name.as_slice());
+        if let Some(p) = png_path {
+            png::write_png(p, &image, &png::Preview { exposure: args.exposure })
+                .with_context(|| format!("writing {}", p.display()))?;
+        }
+        let written: Vec<String> = std::iter::once(exr_name).chain(png_name).collect();
+        crate::interrupt::working(Vec::new(), format!("wrote {} (complete)", written.join(" and ")));
+        say(format!(
+            "rendered in {:.2} s (preparation {prepared:.2} s{}) → {}",
+            clock.elapsed().as_secs_f64(),
+            if reused { ", the beams kept: only the camera changed" } else { "" },
+            written.join(" and ")
+        ));
+        scene = Some(next);
+    }
 }
 
 /// The summary's line about a deep image: its size and samples.

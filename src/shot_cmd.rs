@@ -81,6 +81,7 @@ pub fn run(args: &RenderArgs, shot: &Shot, tile: Option<(usize, usize)>, start: 
     let (mut rendered, mut skipped) = (Vec::new(), 0usize);
     // Seconds over the rendered frames: in all, preparing, writing.
     let mut frame_seconds = (0.0, 0.0, 0.0);
+    let mut previous: Option<Scene> = None;
     for &frame in frames {
         let outputs = shot.files(frame, tile, args.no_png);
         if !args.force && shot.state(&outputs) == State::Complete {
@@ -90,7 +91,17 @@ pub fn run(args: &RenderArgs, shot: &Shot, tile: Option<(usize, usize)>, start: 
             continue;
         }
         let clock = Instant::now();
-        let scene = Scene::load(shot.frame(frame)?).map_err(|e| frame_error(frame, e))?;
+        let desc = shot.frame(frame)?;
+        // Where only the camera moved since the last frame rendered, its beams and finder
+        // serve this one (`Scene::with_camera`); otherwise the last scene is dropped first.
+        let (scene, reused) = match previous.take().filter(|p: &Scene| p.desc.same_but_camera(&desc)) {
+            Some(p) => p.with_camera(desc.camera).map(|s| {
+                let reused = std::sync::Arc::ptr_eq(&s.beams, &p.beams);
+                (s, reused)
+            }),
+            None => Scene::load(desc).map(|s| (s, false)),
+        }
+        .map_err(|e| frame_error(frame, e))?;
         for w in &scene.warnings {
             log(format!("sunshaft: warning: frame {frame}: {w}"));
         }
@@ -135,14 +146,16 @@ pub fn run(args: &RenderArgs, shot: &Shot, tile: Option<(usize, usize)>, start: 
         let (render, writing) = (rendered_at - prepared, total - rendered_at);
         frame_seconds = (frame_seconds.0 + total, frame_seconds.1 + prepared, frame_seconds.2 + writing);
         log(format!(
-            "sunshaft: frame {frame}: rendered in {total:.2} s (preparation {prepared:.2} s, render {render:.2} s, \
+            "sunshaft: frame {frame}: rendered in {total:.2} s (preparation {prepared:.2} s{}, render {render:.2} s, \
              writing {writing:.2} s) → {}",
+            if reused { ", the last frame's beams" } else { "" },
             outputs.exr.display()
         ));
         if let (Some(path), Some(stats)) = (&outputs.deep, &deep) {
             log(format!("sunshaft: frame {frame}: {}", crate::render_cmd::describe_deep(path, stats)));
         }
         range_bar.inc(1);
+        previous = Some(scene);
     }
     frame_bar.finish_and_clear();
     range_bar.finish_and_clear();

@@ -61,6 +61,40 @@ fn a_shot_writes_pipeline_named_frames_and_resumes() {
     assert_eq!(logged(&forced, "rendered"), [2, 3]);
 }
 
+/// Where only the camera moves, each frame after the first is served by the last frame's
+/// beams and finder (the log says so), and its image is that of a still rendered from
+/// scratch with the frame's camera (to rounding: the shared beams may reach deeper).
+#[test]
+fn a_moving_camera_reuses_the_beams_and_renders_each_frame_as_a_still() {
+    let dir = tempdir();
+    write_scene(dir.path(), SHOT, None);
+    let run = sunshaft_in(dir.path(), &["render", "scene.toml"]).success();
+    let reused: Vec<i64> = run
+        .stdout
+        .lines()
+        .filter(|l| l.contains("the last frame's beams"))
+        .filter_map(|l| l.strip_prefix("sunshaft: frame ")?.split(':').next()?.parse().ok())
+        .collect();
+    assert_eq!(reused, [2, 3, 4, 5], "{}", run.describe());
+    let still = |position: &str, name: &str| {
+        let body = SHOT.split("[surface.waves]").nth(1).unwrap();
+        let scene = format!(
+            "[camera]\nwidth = 32\nheight = 18\nlook_at = [0, -1, -5]\nposition = {position}\n[surface.waves]{body}"
+        );
+        std::fs::write(dir.path().join(format!("{name}.toml")), scene).unwrap();
+        sunshaft_in(dir.path(), &["render", &format!("{name}.toml"), "-o", &format!("{name}.exr"), "--no-png"])
+            .success();
+        check_exr(&dir.path().join(format!("{name}.exr")), WIDTH, HEIGHT)
+    };
+    let first = check_exr(&frame_path(dir.path(), 1, 1), WIDTH, HEIGHT);
+    assert!(first.pixels == still("[0, -3, 0]", "first").pixels, "frame 1 is prepared from scratch");
+    let (third, want) = (check_exr(&frame_path(dir.path(), 1, 3), WIDTH, HEIGHT), still("[1, -2.5, -1]", "third"));
+    let peak = want.pixels.iter().flatten().fold(0.0f32, |m, &v| m.max(v));
+    let worst = third.pixels.iter().flatten().zip(want.pixels.iter().flatten()).map(|(a, b)| (a - b).abs());
+    let worst = worst.fold(0.0f32, f32::max);
+    assert!(peak > 0.0 && worst <= 1e-6 * peak, "frame 3 differs by {worst} (peak {peak})");
+}
+
 #[test]
 fn version_next_takes_a_new_folder() {
     let dir = tempdir();

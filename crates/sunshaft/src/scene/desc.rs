@@ -117,6 +117,14 @@ pub struct RenderDesc {
 }
 
 impl SceneDesc {
+    /// Whether `other` is this scene but for its `[camera]` (the camera's pose, lens and
+    /// image): then [`super::Scene::with_camera`] can serve it from this scene's beams.
+    pub fn same_but_camera(&self, other: &SceneDesc) -> bool {
+        let mut moved = self.clone();
+        moved.camera = other.camera.clone();
+        moved == *other
+    }
+
     /// Converts every length of the scene file from its `units` (`metres_per_unit`) to
     /// metres: the camera's position, aim and near distance (and those of its keys), the
     /// floor depth, and the lengths of the procedural surfaces. Directions, angles,

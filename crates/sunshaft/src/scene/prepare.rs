@@ -3,7 +3,7 @@
 
 use super::camera::Camera;
 use super::reach::Bounds;
-use super::{Model, SceneDesc, SurfaceDesc};
+use super::{CameraDesc, Model, SceneDesc, SurfaceDesc};
 use crate::accel::Accel;
 use crate::base::Ray;
 use crate::beam::intersect::SideMethod;
@@ -14,6 +14,7 @@ use crate::surface::{Mesh, obj, ocean, waves};
 use crate::{Error, Result};
 use glam::DVec3;
 use rayon::prelude::*;
+use std::sync::Arc;
 
 /// The optical depth at which beams and view rays are cut off: light that has travelled
 /// further (along the beam, s, or along the view ray, r) in the most transparent channel is
@@ -30,10 +31,13 @@ pub struct Scene {
     pub camera: Camera,
     /// The water and the sun as the integrals need them.
     pub medium: Medium,
-    /// One beam per triangle of the surface mesh, less those skipped (see `warnings`).
-    pub beams: Vec<Beam>,
-    /// The finder of the beams a view ray may cross (`render.accel`).
-    pub accel: Accel,
+    /// The surface mesh, in metres (shared with the scenes [`Scene::with_camera`] makes).
+    pub mesh: Arc<Mesh>,
+    /// One beam per triangle of the surface mesh, less those skipped (see `warnings`);
+    /// shared with the scenes [`Scene::with_camera`] makes.
+    pub beams: Arc<Vec<Beam>>,
+    /// The finder of the beams a view ray may cross (`render.accel`); shared as the beams.
+    pub accel: Arc<Accel>,
     /// How side crossings are found (`render.intersection`, `render.max_iterations`).
     pub method: SideMethod,
     /// Distance along a view ray beyond which nothing is counted (attenuation cut-off).
@@ -59,6 +63,8 @@ pub struct Scene {
     pub beam_bounds: Option<Bounds>,
     /// Seconds each step of the preparation took (for the benchmarks).
     pub times: PrepareTimes,
+    /// The remarks that do not depend on the camera (the mesh's, the beams').
+    surface_warnings: Vec<String>,
 }
 
 /// Seconds each step of loading and preparing a scene took (wall clock; for the benchmarks,
@@ -107,17 +113,73 @@ impl Scene {
         super::limits::check(&desc)?;
         let mut warnings = Vec::new();
         let (mesh, mesh_seconds) = timed(|| load_mesh(&desc.surface, desc.units, &mut warnings));
-        let mesh = mesh?;
-        let mut scene = Scene::prepare(desc, &mesh)?;
+        let mut scene = Scene::prepare_shared(desc, Arc::new(mesh?), warnings)?;
         scene.times.mesh = mesh_seconds;
-        warnings.append(&mut scene.warnings);
-        scene.warnings = warnings;
         Ok(scene)
     }
 
     /// Prepares `desc` with an already loaded `mesh`: validates what needs the mesh (the
     /// camera under the surface), builds the beams and the finder.
     pub fn prepare(desc: SceneDesc, mesh: &Mesh) -> Result<Scene> {
+        Scene::prepare_shared(desc, Arc::new(mesh.clone()), Vec::new())
+    }
+
+    /// The same scene seen through `camera` (validated as a scene file's `[camera]` is).
+    /// The beams and the finder are shared with `self`, not built again, where they serve
+    /// the new camera: they depend on the camera only through the height below which they
+    /// are cut off ([`Scene::view_floor`]), and a camera that sees nothing below `self`'s
+    /// is served by them (its image equals that of a scene prepared for it to rounding:
+    /// the beams may reach deeper than it needs, so a ray's candidate ranges can differ in
+    /// their last bits; with the same floor, bit for bit). A camera that sees deeper gets
+    /// everything built again. What is computed per camera: its per-beam view data and
+    /// the checks (under the surface, above the floor). For previews and shots where only
+    /// the camera moves (docs/model.md §7).
+    pub fn with_camera(&self, camera: CameraDesc) -> Result<Scene> {
+        let start = std::time::Instant::now();
+        let mut desc = self.desc.clone();
+        desc.camera = camera;
+        super::limits::check(&desc)?;
+        let cam = Camera::new(&desc.camera);
+        let floor = view_floor(&cam, self.r_cutoff, desc.water.floor_depth);
+        let served = match (self.view_floor, floor) {
+            (None, _) => true,
+            (Some(old), Some(new)) => new >= old,
+            (Some(_), None) => false,
+        };
+        if !served {
+            return Scene::prepare_shared(desc, self.mesh.clone(), self.surface_warnings.clone());
+        }
+        check_camera(&desc, &self.mesh)?;
+        let ((camera_inside, views), views_seconds) = timed(|| camera_views(&self.beams, &desc.camera));
+        let mut scene = Scene {
+            desc,
+            camera: cam,
+            medium: self.medium.clone(),
+            mesh: self.mesh.clone(),
+            beams: self.beams.clone(),
+            accel: self.accel.clone(),
+            method: self.method,
+            r_cutoff: self.r_cutoff,
+            y_top: self.y_top,
+            view_floor: self.view_floor,
+            camera_inside,
+            views,
+            warnings: self.surface_warnings.clone(),
+            triangles: self.triangles,
+            surface_bounds: self.surface_bounds,
+            beam_bounds: self.beam_bounds,
+            times: PrepareTimes { views: views_seconds, ..Default::default() },
+            surface_warnings: self.surface_warnings.clone(),
+        };
+        if let Some(w) = super::reach::unreachable(&scene) {
+            scene.warnings.push(w);
+        }
+        scene.times.other = start.elapsed().as_secs_f64() - views_seconds;
+        Ok(scene)
+    }
+
+    /// [`Scene::prepare`] of a mesh already shared, with the remarks made on it so far.
+    fn prepare_shared(desc: SceneDesc, mesh: Arc<Mesh>, mut warnings: Vec<String>) -> Result<Scene> {
         let start = std::time::Instant::now();
         let w = &desc.water;
         let medium = match w.model {
@@ -146,16 +208,7 @@ impl Scene {
             ));
         }
         let cam = &desc.camera;
-        check_camera_under_surface(cam.position, mesh)?;
-        if let Some(depth) = w.floor_depth
-            && cam.position.y <= -depth
-        {
-            return Err(Error::Invalid(format!(
-                "camera.position y = {} is at or below the floor (water.floor_depth = {depth})",
-                cam.position.y
-            )));
-        }
-
+        check_camera(&desc, &mesh)?;
         let camera = Camera::new(cam);
         let floor = view_floor(&camera, cutoff, w.floor_depth);
         let settings = BeamSettings {
@@ -166,8 +219,7 @@ impl Scene {
             floor,
             s_cutoff: cutoff,
         };
-        let (built, beams_seconds) = timed(|| build_beams(mesh, &settings));
-        let mut warnings = Vec::new();
+        let (built, beams_seconds) = timed(|| build_beams(&mesh, &settings));
         if built.zero_area > 0 {
             warnings.push(format!("skipped {} zero-area triangle(s)", built.zero_area));
         }
@@ -187,20 +239,23 @@ impl Scene {
         );
         let y_top = mesh.positions.iter().map(|p| p.y).fold(f64::NEG_INFINITY, f64::max);
         let beam_bounds = Bounds::of_beams(&built.beams);
+        let surface_bounds = Bounds::of(mesh.positions.iter().copied());
         let mut scene = Scene {
+            triangles: mesh.triangles.len(),
+            mesh,
+            surface_warnings: warnings.clone(),
             camera_inside,
             views,
             camera,
             method: SideMethod::new(desc.render.intersection, desc.render.max_iterations),
             medium,
-            beams: built.beams,
-            accel,
+            beams: Arc::new(built.beams),
+            accel: Arc::new(accel),
             r_cutoff: cutoff,
             y_top,
             view_floor: floor,
             warnings,
-            triangles: mesh.triangles.len(),
-            surface_bounds: Bounds::of(mesh.positions.iter().copied()),
+            surface_bounds,
             beam_bounds,
             times: PrepareTimes {
                 beams: beams_seconds,
@@ -252,7 +307,7 @@ fn timed<T>(f: impl FnOnce() -> T) -> (T, f64) {
 
 /// What the sweep precomputes per beam for rays from the camera: whether the camera lies in
 /// each beam (when every view ray starts at it, `near` = 0), and each beam seen from it.
-fn camera_views(beams: &[Beam], cam: &super::CameraDesc) -> (Option<Vec<bool>>, Vec<Viewed>) {
+fn camera_views(beams: &[Beam], cam: &CameraDesc) -> (Option<Vec<bool>>, Vec<Viewed>) {
     let camera_inside = (cam.near == 0.0)
         .then(|| beams.par_iter().map(|b| b.preimages(cam.position).iter().next().is_some()).collect());
     (camera_inside, beams.par_iter().map(|b| Viewed::new(b, cam.position)).collect())
@@ -269,6 +324,21 @@ fn view_floor(camera: &Camera, cutoff: f64, floor_depth: Option<f64>) -> Option<
     let seen = if camera.all_rays_rise() { camera.position.y } else { camera.position.y - reach };
     let low = floor_depth.map_or(seen, |d| seen.max(-d));
     low.is_finite().then(|| low - 1e-6 * (1.0 + low.abs()))
+}
+
+/// The camera of `desc` must be in the water (below the surface) and above the floor.
+fn check_camera(desc: &SceneDesc, mesh: &Mesh) -> Result<()> {
+    let c = desc.camera.position;
+    check_camera_under_surface(c, mesh)?;
+    if let Some(depth) = desc.water.floor_depth
+        && c.y <= -depth
+    {
+        return Err(Error::Invalid(format!(
+            "camera.position y = {} is at or below the floor (water.floor_depth = {depth})",
+            c.y
+        )));
+    }
+    Ok(())
 }
 
 /// The camera must be in the water: below the surface triangle above it, or, outside the

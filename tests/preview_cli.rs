@@ -1,0 +1,96 @@
+//! End-to-end test of `sunshaft render --preview`: the preview loop renders the still, then
+//! renders it again each time the scene file changes (keeping the beams where only the
+//! camera moved), reports a file that does not parse and goes on, and ends on Ctrl-C.
+
+mod common;
+
+use common::*;
+use std::process::Stdio;
+use std::time::{Duration, Instant};
+
+/// Small procedural waves, the camera looking up (every view ray rises).
+const SCENE: &str = "[camera]\nwidth = 32\nheight = 18\nposition = [0, -3, 0]\nlook_at = [0, -2, -2]\n\
+    [surface.waves]\nresolution = 24\nsize = 20\n";
+
+/// Waits until `stderr` has `n` lines starting with "sunshaft: preview:", and returns them.
+fn preview_lines(stderr: &std::path::Path, n: usize) -> Vec<String> {
+    let start = Instant::now();
+    loop {
+        let text = std::fs::read_to_string(stderr).unwrap_or_default();
+        let lines: Vec<String> =
+            text.lines().filter(|l| l.starts_with("sunshaft: preview:")).map(str::to_string).collect();
+        if lines.len() >= n {
+            return lines;
+        }
+        assert!(start.elapsed() < Duration::from_secs(60), "waited for {n} preview lines; stderr:\n{text}");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+#[test]
+fn the_preview_loop_renders_each_change_until_interrupted() {
+    let dir = tempdir();
+    let logs = tempdir();
+    let err_path = logs.path().join("stderr");
+    let scene = write_scene(dir.path(), SCENE, None);
+    let mut child = sunshaft(dir.path())
+        .args(["render", "scene.toml", "--preview", "-o", "out.exr", "--no-png"])
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(std::fs::File::create(&err_path).unwrap())
+        .spawn()
+        .unwrap();
+    // 1: the first render is written, then the loop watches.
+    assert!(preview_lines(&err_path, 1)[0].contains("watching scene.toml"));
+    let first = check_exr(&dir.path().join("out.exr"), WIDTH, HEIGHT);
+    // 2: the camera turns (its lowest ray still rising): the beams are kept, and the image
+    // is a fresh still's.
+    let turned = SCENE.replace("look_at = [0, -2, -2]", "look_at = [0.8, -2, -1.8]");
+    std::fs::write(&scene, &turned).unwrap();
+    assert!(
+        preview_lines(&err_path, 2)[1].contains("the beams kept"),
+        "{}",
+        std::fs::read_to_string(&err_path).unwrap()
+    );
+    let second = check_exr(&dir.path().join("out.exr"), WIDTH, HEIGHT);
+    assert!(second.pixels != first.pixels, "the view changed");
+    std::fs::write(dir.path().join("turned.toml"), &turned).unwrap();
+    sunshaft_in(dir.path(), &["render", "turned.toml", "-o", "still.exr", "--no-png", "-q"]).success();
+    assert!(check_exr(&dir.path().join("still.exr"), WIDTH, HEIGHT).pixels == second.pixels);
+    // 3: a broken file is reported; the loop goes on and the last image stays.
+    std::fs::write(&scene, format!("{turned}\n[camera\n")).unwrap();
+    let lines = preview_lines(&err_path, 3);
+    assert!(lines[2].contains("scene.toml") && lines[2].contains("waiting for the next change"), "{lines:?}");
+    // 4: the sun moves: everything is prepared again.
+    let sun = format!("{turned}[sun]\nelevation_deg = 40.0\n");
+    std::fs::write(&scene, &sun).unwrap();
+    let lines = preview_lines(&err_path, 4);
+    assert!(lines[3].contains("rendered in") && !lines[3].contains("the beams kept"), "{lines:?}");
+    assert!(check_exr(&dir.path().join("out.exr"), WIDTH, HEIGHT).pixels != second.pixels);
+    // Ctrl-C ends it: exit code 130, the last image complete, no temporary left.
+    let sent = std::process::Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(sent.success());
+    let start = Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        if start.elapsed() > Duration::from_secs(10) {
+            child.kill().unwrap();
+            panic!("the preview loop went on after SIGINT");
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    };
+    let stderr = std::fs::read_to_string(&err_path).unwrap();
+    assert_eq!(status.code(), Some(130), "{stderr}");
+    assert!(stderr.contains("sunshaft: interrupted: wrote out.exr (complete)"), "{stderr}");
+    assert_files(dir.path(), &["out.exr", "scene.toml", "still.exr", "turned.toml"]);
+}
+
+#[test]
+fn preview_needs_the_file_of_a_still() {
+    let dir = tempdir();
+    sunshaft_in(dir.path(), &["render", "--preview"]).failure(&["--preview", "scene file"]);
+    write_scene(dir.path(), &format!("[shot]\nframes = \"1-2\"\n{SCENE}"), None);
+    sunshaft_in(dir.path(), &["render", "scene.toml", "--preview"]).failure(&["--preview", "[shot]"]);
+}
