@@ -145,17 +145,15 @@ fn deep_tile(
         for_each_packet(tracer, scene, path, offsets, (x0, x1), (y0, y1), |tracer, packet, at| {
             let z: [f64; PACKET] = std::array::from_fn(|k| packet.get(k).map_or(0.0, |r| scale(r.dir)));
             lanes.iter_mut().for_each(Vec::clear);
-            // Each lane's depth range and flat sum, kept as its stretches come.
-            let mut bounds = [(f64::INFINITY, f64::NEG_INFINITY); PACKET];
-            let mut flat = [Rgb::ZERO; PACKET];
-            let stats = tracer.trace_packet(scene, packet, path, |lane, _, c| {
-                let (z0, z1) = (c.span.a * z[lane], c.span.b * z[lane]);
-                let rgb = c.value * weight;
-                let b = &mut bounds[lane];
-                *b = (b.0.min(z0), b.1.max(z1));
-                flat[lane] += rgb;
-                lanes[lane].push(Stretch { z0, z1, rgb: rgb.to_array() });
-            });
+            let mut gather = Gather {
+                z,
+                weight,
+                lanes: &mut *lanes,
+                bounds: [(f64::INFINITY, f64::NEG_INFINITY); PACKET],
+                flat: [Rgb::ZERO; PACKET],
+            };
+            let stats = tracer.trace_packet_into(scene, packet, path, &mut gather);
+            let Gather { bounds, flat, .. } = gather;
             for s in &stats[..packet.len()] {
                 tracer.totals.add(&RayTotals::ray(s));
             }
@@ -209,6 +207,56 @@ fn deep_tile(
         tile.samples.extend_from_slice(samples);
     }
     tile
+}
+
+/// One packet's stretches gathered lane by lane (one ray a pixel), with each lane's depth
+/// range and flat sum kept as its stretches come: the kernel's valued pieces straight from
+/// its lanes ([`super::Pieces::take`]: no call per stretch), the others one by one. A
+/// stretch's depths and light are those `Tracer::trace_packet`'s sink would give.
+struct Gather<'a> {
+    /// Each lane's depth per unit r (`deep.z`, scene units).
+    z: [f64; PACKET],
+    /// The light's weight (one over the samples a pixel).
+    weight: f64,
+    lanes: &'a mut [Vec<Stretch>; PACKET],
+    bounds: [(f64, f64); PACKET],
+    flat: [Rgb; PACKET],
+}
+
+impl Gather<'_> {
+    /// Adds a stretch [a, b] in r of light `value` to lane `lane`.
+    #[inline(always)]
+    fn add(&mut self, lane: usize, (a, b): (f64, f64), value: Rgb) {
+        let (z0, z1) = (a * self.z[lane], b * self.z[lane]);
+        let rgb = value * self.weight;
+        let bounds = &mut self.bounds[lane];
+        *bounds = (bounds.0.min(z0), bounds.1.max(z1));
+        self.flat[lane] += rgb;
+        self.lanes[lane].push(Stretch { z0, z1, rgb: rgb.to_array() });
+    }
+}
+
+impl super::Pieces for Gather<'_> {
+    #[inline(always)]
+    fn take<const N: usize>(&mut self, out: &super::packet::BeamOut<N>, stats: &mut [super::RayStats; PACKET]) -> u32 {
+        let valued = out.pieces & out.valued;
+        let mut bits = valued;
+        while bits != 0 {
+            let lane = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            // In increasing r, as `integrate::piece_span` orders a piece's ends.
+            let (r0, r1) = (out.r0[lane], out.r1[lane]);
+            let span = if r0 <= r1 { (r0, r1) } else { (r1, r0) };
+            self.add(lane, span, Rgb::new(out.value[0][lane], out.value[1][lane], out.value[2][lane]));
+            stats[lane].crossings += 1;
+        }
+        valued
+    }
+
+    #[inline(always)]
+    fn piece(&mut self, lane: usize, _: u32, c: crate::integrate::Contribution) {
+        self.add(lane, (c.span.a, c.span.b), c.value);
+    }
 }
 
 /// The flat pixel: the sum of its stretches.

@@ -30,32 +30,44 @@ use crate::{Error, Result};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-/// What [`Tracer::trace_packet_into`] does with the pieces the kernel valued.
-trait ValuedPieces {
+/// Where [`Tracer::trace_packet_into`] puts the stretches it finds: the kernel's valued
+/// pieces in lanes ([`Pieces::take`]), every other stretch one by one ([`Pieces::piece`]).
+/// Each lane's stretches come in the same order whichever way they come (a lane has at
+/// most one kernel piece per beam, and a beam's scalar-path stretches come after them).
+trait Pieces {
     /// Takes the valued pieces of `out` that it keeps, counting them in `stats`; returns
-    /// their lanes (the caller hands the others to its sink one by one).
-    fn take<const N: usize>(&mut self, out: &packet::BeamOut<N>, stats: &mut [RayStats; PACKET]) -> u32;
+    /// their lanes (the others come to [`Pieces::piece`]). By default none.
+    #[inline(always)]
+    fn take<const N: usize>(&mut self, _out: &packet::BeamOut<N>, _stats: &mut [RayStats; PACKET]) -> u32 {
+        0
+    }
+    /// One stretch of the ray in lane `lane`, in beam `beam`.
+    fn piece(&mut self, lane: usize, beam: u32, c: Contribution);
 }
 
-/// Every piece goes to the sink, with its stretch ([`Tracer::trace_packet`]).
-struct EveryPiece;
+/// Every stretch to a sink `(lane, beam, stretch)`, one by one ([`Tracer::trace_packet`]).
+struct EveryPiece<F>(F);
 
-impl ValuedPieces for EveryPiece {
+impl<F: FnMut(usize, u32, Contribution)> Pieces for EveryPiece<F> {
     #[inline(always)]
-    fn take<const N: usize>(&mut self, _: &packet::BeamOut<N>, _: &mut [RayStats; PACKET]) -> u32 {
-        0
+    fn piece(&mut self, lane: usize, beam: u32, c: Contribution) {
+        (self.0)(lane, beam, c)
     }
 }
 
-/// Valued pieces added into these sums (channel, lane), branch-free (vectorized), with no
-/// call per stretch ([`Tracer::trace_packet_sums`]).
-struct InLanes<'a>(&'a mut [[f64; PACKET]; 3]);
+/// The radiance along each ray: valued pieces added into `sums` (channel, lane),
+/// branch-free (vectorized), with no call per stretch, the others into `sample`
+/// ([`Tracer::trace_packet_sums`]).
+struct InLanes {
+    sums: [[f64; PACKET]; 3],
+    sample: [Rgb; PACKET],
+}
 
-impl ValuedPieces for InLanes<'_> {
+impl Pieces for InLanes {
     #[inline(always)]
     fn take<const N: usize>(&mut self, out: &packet::BeamOut<N>, stats: &mut [RayStats; PACKET]) -> u32 {
         let valued = out.pieces & out.valued;
-        for (sum, value) in self.0.iter_mut().zip(&out.value) {
+        for (sum, value) in self.sums.iter_mut().zip(&out.value) {
             for (lane, (s, &v)) in sum.iter_mut().zip(value).enumerate() {
                 *s += if valued >> lane & 1 == 1 { v } else { 0.0 };
             }
@@ -64,6 +76,11 @@ impl ValuedPieces for InLanes<'_> {
             st.crossings += u64::from(valued >> lane & 1);
         }
         valued
+    }
+
+    #[inline(always)]
+    fn piece(&mut self, lane: usize, _: u32, c: Contribution) {
+        self.sample[lane] += c.value;
     }
 }
 
@@ -180,7 +197,7 @@ impl Tracer {
         path: Path,
         sink: impl FnMut(usize, u32, Contribution),
     ) -> [RayStats; PACKET] {
-        self.trace_packet_into(scene, rays, path, sink, EveryPiece)
+        self.trace_packet_into(scene, rays, path, &mut EveryPiece(sink))
     }
 
     /// The radiance along each of `rays` (the sums of [`Tracer::trace_packet`]'s stretches,
@@ -192,36 +209,35 @@ impl Tracer {
         rays: &[Ray],
         path: Path,
     ) -> ([Rgb; PACKET], [RayStats; PACKET]) {
-        let mut sample = [Rgb::ZERO; PACKET];
-        let mut sums = [[0.0; PACKET]; 3];
-        let stats = self.trace_packet_into(scene, rays, path, |lane, _, c| sample[lane] += c.value, InLanes(&mut sums));
+        let mut lanes = InLanes { sums: [[0.0; PACKET]; 3], sample: [Rgb::ZERO; PACKET] };
+        let stats = self.trace_packet_into(scene, rays, path, &mut lanes);
+        let InLanes { sums, mut sample } = lanes;
         for (lane, s) in sample.iter_mut().enumerate() {
             *s += Rgb::new(sums[0][lane], sums[1][lane], sums[2][lane]);
         }
         (sample, stats)
     }
 
-    /// [`Tracer::trace_packet`], the kernel's valued stretches taken by `valued` (added up
-    /// in lanes, or left to `sink` one by one).
+    /// [`Tracer::trace_packet`], the stretches put into `pieces` (the kernel's valued ones
+    /// in lanes where it takes them, the others one by one).
     #[inline(always)]
     fn trace_packet_into(
         &mut self,
         scene: &Scene,
         rays: &[Ray],
         path: Path,
-        sink: impl FnMut(usize, u32, Contribution),
-        valued: impl ValuedPieces,
+        pieces: &mut impl Pieces,
     ) -> [RayStats; PACKET] {
         let n = rays.len().min(path.lanes());
         if n == 0 {
             return [RayStats::default(); PACKET];
         }
         match path {
-            Path::Scalar(isa) => self.trace_packets(isa, scene, &rays[..n], sink, valued),
+            Path::Scalar(isa) => self.trace_packets(isa, scene, &rays[..n], pieces),
             #[cfg(target_arch = "x86_64")]
-            Path::Avx2(isa) => self.trace_packets(isa, scene, &rays[..n], sink, valued),
+            Path::Avx2(isa) => self.trace_packets(isa, scene, &rays[..n], pieces),
             #[cfg(target_arch = "x86_64")]
-            Path::Avx512(isa) => self.trace_packets(isa, scene, &rays[..n], sink, valued),
+            Path::Avx512(isa) => self.trace_packets(isa, scene, &rays[..n], pieces),
         }
     }
 
@@ -232,8 +248,7 @@ impl Tracer {
         isa: K,
         scene: &Scene,
         rays: &[Ray],
-        mut sink: impl FnMut(usize, u32, Contribution),
-        mut valued: impl ValuedPieces,
+        pieces: &mut impl Pieces,
     ) -> [RayStats; PACKET] {
         let mut stats = [RayStats::default(); PACKET];
         let start_inside = |b: usize| scene.camera_inside.as_ref().map(|v| v[b]);
@@ -254,7 +269,7 @@ impl Tracer {
                 st.beam_tests += u64::from(c.lanes >> lane & 1);
             }
             let mut bits = out.pieces;
-            bits &= !valued.take(&out, &mut stats);
+            bits &= !pieces.take(&out, &mut stats);
             while bits != 0 {
                 let lane = bits.trailing_zeros() as usize;
                 bits &= bits - 1;
@@ -266,7 +281,7 @@ impl Tracer {
                     thesis_piece(beam, &scene.medium, &p)
                 };
                 stats[lane].crossings += 1;
-                sink(lane, c.beam, Contribution { span: piece_span(&p), value });
+                pieces.piece(lane, c.beam, Contribution { span: piece_span(&p), value });
             }
             let mut bits = out.slow;
             while bits != 0 {
@@ -278,7 +293,7 @@ impl Tracer {
                 let crossings = &mut stats[lane].crossings;
                 trace_beam(beam, &rays[lane], &scene.medium, SideMethod::Exact, &hint, &mut self.ws, |contribution| {
                     *crossings += 1;
-                    sink(lane, c.beam, contribution)
+                    pieces.piece(lane, c.beam, contribution)
                 });
             }
         }
