@@ -158,10 +158,11 @@ fn rendering_is_deterministic() {
     assert!(a == read("c.exr") && a == read("d.exr"), "the thread count changed the EXR");
     assert!(read("a.png") == read("b.png"), "two identical runs gave different PNG files");
     // The same bytes for 1, 2 and 7 threads on each ray path, and on every path: the packets
-    // as wide as the CPU allows, four lanes at most, and one lane (one kernel text, the
-    // same operations in every lane; a path the CPU lacks falls back to the widest).
+    // as wide as the CPU allows, eight rays in pairs of AVX2 registers, four lanes, and one
+    // lane (one kernel text, the same operations in every lane; a path the CPU lacks falls
+    // back to the widest).
     let mut each_path = Vec::new();
-    for simd in ["", "avx2", "scalar"] {
+    for simd in ["", "avx2x2", "avx2", "scalar"] {
         let mut files = Vec::new();
         for threads in ["1", "2", "7"] {
             let out = format!("t{threads}{simd}.exr");

@@ -188,7 +188,7 @@ fn three_passes_equal_one_beam_at_a_time() {
 fn packets_agree_with_one_ray_at_a_time() {
     use sunshaft::integrate::Contribution;
     use sunshaft::simd::Path;
-    for name in ["scalar", "avx2", "avx512"] {
+    for name in ["scalar", "avx2", "avx2x2", "avx512"] {
         if !Path::available().iter().any(|p| p.name() == name) {
             common::skipped(&format!("no {name} on this CPU: its kernel is not compared here"));
         }

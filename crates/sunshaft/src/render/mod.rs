@@ -2,8 +2,9 @@
 //! each sample the sum over the beams its ray crosses.
 //!
 //! Camera rays go in packets ([`Tracer::trace_packet_sums`]) on the SIMD path of the CPU
-//! ([`ray_path`]): eight rays (two 2×2 blocks of pixels side by side) with AVX-512, four
-//! (2×2) with AVX2, one elsewhere. Each tile first lists the BVH segment boxes its rays may
+//! ([`ray_path`]): eight rays (two 2×2 blocks of pixels side by side) with AVX-512, eight
+//! with AVX2 too (in pairs of four-lane registers, `simd::twice`; four, 2×2, with
+//! `SUNSHAFT_SIMD=avx2`), one elsewhere. Each tile first lists the BVH segment boxes its rays may
 //! meet (`Accel::begin_tile`), each 8×8 block of it narrows that list
 //! (`Accel::begin_block`), each packet finds the union of its rays' candidate beams in its
 //! block's list, and the packet kernel ([`packet::beam`], one text for every width) settles
@@ -236,6 +237,8 @@ impl Tracer {
             Path::Scalar(isa) => self.trace_packets(isa, scene, &rays[..n], pieces),
             #[cfg(target_arch = "x86_64")]
             Path::Avx2(isa) => self.trace_packets(isa, scene, &rays[..n], pieces),
+            #[cfg(target_arch = "x86_64")]
+            Path::Avx2x2(isa) => self.trace_packets(isa, scene, &rays[..n], pieces),
             #[cfg(target_arch = "x86_64")]
             Path::Avx512(isa) => self.trace_packets(isa, scene, &rays[..n], pieces),
         }
@@ -558,9 +561,10 @@ pub fn ray_path(scene: &Scene) -> Option<Path> {
 
 /// Which ray path this CPU runs (for the benchmarks' records).
 pub fn simd_path() -> &'static str {
-    match crate::simd::path().lanes() {
-        8 => "AVX-512F, eight rays per packet (detected at run time)",
-        4 => "AVX2, four rays per packet (detected at run time)",
+    match crate::simd::path().name() {
+        "avx512" => "AVX-512F, eight rays per packet (detected at run time)",
+        "avx2x2" => "AVX2, eight rays per packet in pairs of registers (detected at run time)",
+        "avx2" => "AVX2, four rays per packet (SUNSHAFT_SIMD=avx2)",
         _ => "scalar, one ray per packet (no AVX2 detected, or SUNSHAFT_SIMD=scalar)",
     }
 }

@@ -32,10 +32,13 @@ pub mod avx512;
 pub mod scalar;
 #[cfg(test)]
 mod tests;
+pub mod twice;
 
 use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 
 pub use scalar::Scalar;
+#[cfg(target_arch = "x86_64")]
+pub use twice::Avx2x2;
 #[cfg(target_arch = "x86_64")]
 pub use {avx2::Avx2, avx512::Avx512};
 
@@ -356,6 +359,9 @@ pub enum Path {
     /// Four rays, AVX2 and FMA.
     #[cfg(target_arch = "x86_64")]
     Avx2(Avx2),
+    /// Eight rays, AVX2 and FMA: pairs of four-lane registers ([`twice`]).
+    #[cfg(target_arch = "x86_64")]
+    Avx2x2(Avx2x2),
     /// Eight rays, AVX-512F and FMA.
     #[cfg(target_arch = "x86_64")]
     Avx512(Avx512),
@@ -369,6 +375,8 @@ impl Path {
             #[cfg(target_arch = "x86_64")]
             Path::Avx2(_) => 4,
             #[cfg(target_arch = "x86_64")]
+            Path::Avx2x2(_) => 8,
+            #[cfg(target_arch = "x86_64")]
             Path::Avx512(_) => 8,
         }
     }
@@ -380,6 +388,8 @@ impl Path {
             #[cfg(target_arch = "x86_64")]
             Path::Avx2(_) => "avx2",
             #[cfg(target_arch = "x86_64")]
+            Path::Avx2x2(_) => "avx2x2",
+            #[cfg(target_arch = "x86_64")]
             Path::Avx512(_) => "avx512",
         }
     }
@@ -390,6 +400,7 @@ impl Path {
         match self {
             Path::Scalar(_) => None,
             Path::Avx2(t) => Some(t),
+            Path::Avx2x2(t) => Some(t.0),
             Path::Avx512(t) => Some(t.avx2()),
         }
     }
@@ -400,6 +411,7 @@ impl Path {
         #[cfg(target_arch = "x86_64")]
         {
             v.extend(Avx2::detect().map(Path::Avx2));
+            v.extend(Avx2::detect().map(|t| Path::Avx2x2(twice::Twice(t, t))));
             v.extend(Avx512::detect().map(Path::Avx512));
         }
         v
@@ -432,10 +444,10 @@ fn choose(want: &str, available: &[Path]) -> (Path, Option<String>) {
     if let Some(p) = available.iter().find(|p| p.name() == want) {
         return (*p, None);
     }
-    let why = if ["scalar", "avx2", "avx512"].contains(&want) {
+    let why = if ["scalar", "avx2", "avx2x2", "avx512"].contains(&want) {
         format!("SUNSHAFT_SIMD={want}: this CPU lacks its instructions; using {}", widest.name())
     } else {
-        format!("SUNSHAFT_SIMD={want} is not one of scalar, avx2, avx512; using {}", widest.name())
+        format!("SUNSHAFT_SIMD={want} is not one of scalar, avx2, avx2x2, avx512; using {}", widest.name())
     };
     (widest, Some(why))
 }

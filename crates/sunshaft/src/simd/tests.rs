@@ -12,7 +12,7 @@ pub(crate) fn skipped(what: &str) {
 /// Runs `check` on every width, saying which this CPU lacks.
 fn on_every_width(check: &dyn Fn(Path)) {
     let have = Path::available();
-    for name in ["scalar", "avx2", "avx512"] {
+    for name in ["scalar", "avx2", "avx2x2", "avx512"] {
         match have.iter().find(|p| p.name() == name) {
             Some(&p) => check(p),
             None => skipped(&format!("no {name} on this CPU: its lanes are not tested here")),
@@ -26,6 +26,8 @@ fn lanes_match_scalar_operations() {
         Path::Scalar(t) => check(t),
         #[cfg(target_arch = "x86_64")]
         Path::Avx2(t) => check(t),
+        #[cfg(target_arch = "x86_64")]
+        Path::Avx2x2(t) => check(t),
         #[cfg(target_arch = "x86_64")]
         Path::Avx512(t) => check(t),
     });

@@ -44,7 +44,7 @@ use crate::integrate::Medium;
 use crate::integrate::SIMPSON_ACCEPT;
 use crate::integrate::sweep::PhaseConsts;
 #[cfg(target_arch = "x86_64")]
-use crate::simd::{Avx2, Avx512};
+use crate::simd::{Avx2, Avx2x2, Avx512};
 use crate::simd::{Isa, Lanes, Mask, Narrow, Scalar};
 
 /// The mask type of width `I`.
@@ -534,5 +534,7 @@ macro_rules! compiled_for {
 }
 #[cfg(target_arch = "x86_64")]
 compiled_for!(Avx2, 4, "avx2,fma");
+#[cfg(target_arch = "x86_64")]
+compiled_for!(Avx2x2, 8, "avx2,fma");
 #[cfg(target_arch = "x86_64")]
 compiled_for!(Avx512, 8, "avx512f,fma");
