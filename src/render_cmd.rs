@@ -85,6 +85,9 @@ pub fn run(args: RenderArgs) -> Result<()> {
         Some(text) => Some(Frames::parse(text).map_err(|e| anyhow::anyhow!("--frames {text}: {e}"))?),
         None => None,
     };
+    // The text the first render is made from (the preview loop renders again once it
+    // changes, also while the first render runs).
+    let first_text = args.scene.as_ref().and_then(|p| std::fs::read(p).ok());
     let desc = match &args.scene {
         Some(path) => file::load_scene(path, &args.set)?,
         None => file::default_scene(&args.set)?,
@@ -193,7 +196,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
         }
     }
     if args.preview {
-        return preview_loop(&args, scene, threads, &output, png_path.as_deref());
+        return preview_loop(&args, scene, first_text, threads, &output, png_path.as_deref());
     }
     Ok(())
 }
@@ -203,7 +206,15 @@ pub fn run(args: RenderArgs) -> Result<()> {
 /// the modification time: a file read while an editor was still writing it is read again
 /// once complete, whatever the clock's resolution), until a signal ends the process (see
 /// `interrupt`: it waits for a write in progress).
-fn preview_loop(args: &RenderArgs, scene: Scene, threads: usize, output: &Path, png_path: Option<&Path>) -> Result<()> {
+/// `first_text` is the file's text that `scene` was made from.
+fn preview_loop(
+    args: &RenderArgs,
+    scene: Scene,
+    first_text: Option<Vec<u8>>,
+    threads: usize,
+    output: &Path,
+    png_path: Option<&Path>,
+) -> Result<()> {
     let pool = sunshaft::render::thread_pool(threads)?;
     let path = args.scene.as_deref().context("--preview needs a scene file")?;
     let text = || std::fs::read(path).ok();
@@ -213,7 +224,7 @@ fn preview_loop(args: &RenderArgs, scene: Scene, threads: usize, output: &Path, 
         }
     };
     say(format!("watching {} for changes (Ctrl-C ends)", path.display()));
-    let (mut stamp, mut scene) = (text(), Some(scene));
+    let (mut stamp, mut scene) = (first_text, Some(scene));
     loop {
         std::thread::sleep(std::time::Duration::from_millis(100));
         let now = text();
@@ -238,34 +249,64 @@ fn preview_loop(args: &RenderArgs, scene: Scene, threads: usize, output: &Path, 
                 continue;
             }
         };
-        // Only the camera changed: the beams and finder serve it (`Scene::with_camera`).
-        // Otherwise the old scene goes before the new one is built (one in memory).
-        let next = match scene.take() {
-            Some(old) if old.desc.same_but_camera(&desc) => {
-                let next = old.with_camera(desc.camera);
-                let reused = next.as_ref().is_ok_and(|n| std::sync::Arc::ptr_eq(&n.beams, &old.beams));
-                next.map(|n| (n, reused))
+        // Only the camera changed and the beams and finder serve it: they are kept
+        // (`Scene::with_camera`), and the old scene too where the new camera fails its
+        // checks. Otherwise the old scene goes before the new one is built (one in memory).
+        let (next, reused) = match scene.take() {
+            Some(old) if old.desc.same_but_camera(&desc) && old.serves(&desc.camera) => {
+                match old.with_camera(desc.camera) {
+                    Ok(next) => (next, true),
+                    Err(e) => {
+                        say(format!("{e}; waiting for the next change"));
+                        scene = Some(old);
+                        continue;
+                    }
+                }
             }
-            _ => Scene::load(desc).map(|n| (n, false)),
+            old => {
+                drop(old);
+                match Scene::load(desc) {
+                    Ok(next) => (next, false),
+                    Err(e) => {
+                        say(format!("{e}; waiting for the next change"));
+                        continue;
+                    }
+                }
+            }
         };
-        let (next, reused) = match next {
-            Ok(n) => n,
+        for w in &next.warnings {
+            say(format!("warning: {w}"));
+        }
+        let prepared = clock.elapsed().as_secs_f64();
+        let rows = 0..next.camera.height;
+        let (image, _) = match sunshaft::render::render_rows_in(&pool, &next, rows, &|_, _| {}) {
+            Ok(rendered) => rendered,
             Err(e) => {
                 say(format!("{e}; waiting for the next change"));
+                scene = Some(next);
                 continue;
             }
         };
-        let prepared = clock.elapsed().as_secs_f64();
-        let rows = 0..next.camera.height;
-        let (image, _) = sunshaft::render::render_rows_in(&pool, &next, rows, &|_, _| {})?;
+        if let Some(w) = reach::dark_image(&next, &image) {
+            say(format!("warning: {w}"));
+        }
         let exr_name = output.display().to_string();
         let png_name = png_path.map(|p| p.display().to_string());
+        // A write that fails (a full disk) is reported, and the loop goes on; the files
+        // stay as they were (each is written to a temporary name, then renamed).
         crate::interrupt::begin_writing();
-        exr::write_exr(output, &image).with_context(|| format!("writing {exr_name}"))?;
+        let wrote = exr::write_exr(output, &image).with_context(|| format!("writing {exr_name}"));
         crate::interrupt::after_write(std::slice::from_ref(&exr_name), png_name.as_slice());
-        if let Some(p) = png_path {
-            png::write_png(p, &image, &png::Preview { exposure: args.exposure })
-                .with_context(|| format!("writing {}", p.display()))?;
+        let wrote = wrote.and_then(|()| match png_path {
+            Some(p) => png::write_png(p, &image, &png::Preview { exposure: args.exposure })
+                .with_context(|| format!("writing {}", p.display())),
+            None => Ok(()),
+        });
+        if let Err(e) = wrote {
+            crate::interrupt::working(Vec::new(), "the last complete preview kept".into());
+            say(format!("{e:#}; waiting for the next change"));
+            scene = Some(next);
+            continue;
         }
         let written: Vec<String> = std::iter::once(exr_name).chain(png_name).collect();
         crate::interrupt::working(Vec::new(), format!("wrote {} (complete)", written.join(" and ")));

@@ -92,13 +92,12 @@ pub fn run(args: &RenderArgs, shot: &Shot, tile: Option<(usize, usize)>, start: 
         }
         let clock = Instant::now();
         let desc = shot.frame(frame)?;
-        // Where only the camera moved since the last frame rendered, its beams and finder
-        // serve this one (`Scene::with_camera`); otherwise the last scene is dropped first.
-        let (scene, reused) = match previous.take().filter(|p: &Scene| p.desc.same_but_camera(&desc)) {
-            Some(p) => p.with_camera(desc.camera).map(|s| {
-                let reused = std::sync::Arc::ptr_eq(&s.beams, &p.beams);
-                (s, reused)
-            }),
+        // Where only the camera moved since the last frame rendered and its beams and finder
+        // serve this one (`Scene::with_camera`), they are kept; otherwise the last scene is
+        // dropped first (one in memory).
+        let kept = previous.take().filter(|p: &Scene| p.desc.same_but_camera(&desc) && p.serves(&desc.camera));
+        let (scene, reused) = match kept {
+            Some(p) => p.with_camera(desc.camera).map(|s| (s, true)),
             None => Scene::load(desc).map(|s| (s, false)),
         }
         .map_err(|e| frame_error(frame, e))?;

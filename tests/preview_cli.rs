@@ -8,6 +8,14 @@ use common::*;
 use std::process::Stdio;
 use std::time::{Duration, Instant};
 
+/// Replaces the scene file as an editor saving it would: written beside, then renamed over
+/// it (the loop never reads a half-written file).
+fn save(path: &std::path::Path, text: &str) {
+    let new = path.with_extension("toml.new");
+    std::fs::write(&new, text).unwrap();
+    std::fs::rename(&new, path).unwrap();
+}
+
 /// Small procedural waves, the camera looking up (every view ray rises).
 const SCENE: &str = "[camera]\nwidth = 32\nheight = 18\nposition = [0, -3, 0]\nlook_at = [0, -2, -2]\n\
     [surface.waves]\nresolution = 24\nsize = 20\n";
@@ -46,7 +54,7 @@ fn the_preview_loop_renders_each_change_until_interrupted() {
     // 2: the camera turns (its lowest ray still rising): the beams are kept, and the image
     // is a fresh still's.
     let turned = SCENE.replace("look_at = [0, -2, -2]", "look_at = [0.8, -2, -1.8]");
-    std::fs::write(&scene, &turned).unwrap();
+    save(&scene, &turned);
     assert!(
         preview_lines(&err_path, 2)[1].contains("the beams kept"),
         "{}",
@@ -58,12 +66,12 @@ fn the_preview_loop_renders_each_change_until_interrupted() {
     sunshaft_in(dir.path(), &["render", "turned.toml", "-o", "still.exr", "--no-png", "-q"]).success();
     assert!(check_exr(&dir.path().join("still.exr"), WIDTH, HEIGHT).pixels == second.pixels);
     // 3: a broken file is reported; the loop goes on and the last image stays.
-    std::fs::write(&scene, format!("{turned}\n[camera\n")).unwrap();
+    save(&scene, &format!("{turned}\n[camera\n"));
     let lines = preview_lines(&err_path, 3);
     assert!(lines[2].contains("scene.toml") && lines[2].contains("waiting for the next change"), "{lines:?}");
     // 4: the sun moves: everything is prepared again.
     let sun = format!("{turned}[sun]\nelevation_deg = 40.0\n");
-    std::fs::write(&scene, &sun).unwrap();
+    save(&scene, &sun);
     let lines = preview_lines(&err_path, 4);
     assert!(lines[3].contains("rendered in") && !lines[3].contains("the beams kept"), "{lines:?}");
     assert!(check_exr(&dir.path().join("out.exr"), WIDTH, HEIGHT).pixels != second.pixels);

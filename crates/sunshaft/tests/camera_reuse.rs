@@ -80,3 +80,26 @@ fn a_camera_above_the_water_is_refused() {
     let err = base.with_camera(cam).expect_err("above the surface").to_string();
     assert!(err.contains("camera.position"), "{err}");
 }
+
+/// A rebuilt scene (the camera moved down) says what a fresh one says, once: the mesh's
+/// remarks are not repeated by each rebuild.
+#[test]
+fn a_rebuilt_scene_warns_as_a_fresh_one() {
+    let mut mesh = common::flat_mesh(10.0, 8);
+    mesh.triangles.push([0, 0, 1]);
+    let d = desc(&["camera.position=[0, -3, 0]", "camera.look_at=[0, -2, -2]", "camera.width=24", "camera.height=14"]);
+    let base = Scene::prepare(d.clone(), &mesh).expect("a valid scene");
+    let mut cam = d.camera.clone();
+    cam.position.y = -5.0;
+    cam.look_at.y = -4.0;
+    let mut moved = base.with_camera(cam.clone()).expect("a valid camera");
+    moved = moved
+        .with_camera(CameraDesc { position: DVec3::new(0.0, -6.0, 0.0), look_at: DVec3::new(0.0, -5.0, -2.0), ..cam })
+        .expect("a valid camera");
+    assert!(!Arc::ptr_eq(&moved.beams, &base.beams));
+    let mut fresh_desc = d;
+    fresh_desc.camera = moved.desc.camera.clone();
+    let fresh = Scene::prepare(fresh_desc, &mesh).expect("a valid scene");
+    assert_eq!(moved.warnings, fresh.warnings);
+    assert_eq!(moved.warnings.iter().filter(|w| w.contains("zero-area")).count(), 1, "{:?}", moved.warnings);
+}

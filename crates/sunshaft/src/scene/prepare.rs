@@ -45,7 +45,8 @@ pub struct Scene {
     /// The surface's highest point: no beam reaches above it, so rays rising past it end.
     pub y_top: f64,
     /// The height below which the beams were cut off (`view_floor`): the floor, or the
-    /// lowest point a camera ray reaches. A ray the camera does not shoot (a direction
+    /// lowest point a camera ray reaches (of the camera they were built for: after
+    /// [`Scene::with_camera`], possibly lower than this camera's). A ray the camera does not shoot (a direction
     /// outside its view) sees no light from below it.
     pub view_floor: Option<f64>,
     /// Whether the camera lies in each beam, when every view ray starts at the camera
@@ -63,6 +64,8 @@ pub struct Scene {
     pub beam_bounds: Option<Bounds>,
     /// Seconds each step of the preparation took (for the benchmarks).
     pub times: PrepareTimes,
+    /// The remarks made on the mesh as it was loaded (given again to a rebuild).
+    mesh_warnings: Vec<String>,
     /// The remarks that do not depend on the camera (the mesh's, the beams').
     surface_warnings: Vec<String>,
 }
@@ -124,30 +127,41 @@ impl Scene {
         Scene::prepare_shared(desc, Arc::new(mesh.clone()), Vec::new())
     }
 
-    /// The same scene seen through `camera` (validated as a scene file's `[camera]` is).
+    /// Whether this scene's beams and finder serve `camera` ([`Scene::with_camera`] shares
+    /// them): it sees nothing below the height they were cut off at.
+    pub fn serves(&self, camera: &CameraDesc) -> bool {
+        let floor = view_floor(&Camera::new(camera), self.r_cutoff, self.desc.water.floor_depth);
+        match (self.view_floor, floor) {
+            (None, _) => true,
+            (Some(old), Some(new)) => new >= old,
+            (Some(_), None) => false,
+        }
+    }
+
+    /// The same scene seen through `camera`, which the caller has validated (as the scene
+    /// file's reader validates `[camera]`: a view direction, `far` beyond `near`; here only
+    /// the memory limit, the camera under the surface and above the floor are checked).
     /// The beams and the finder are shared with `self`, not built again, where they serve
-    /// the new camera: they depend on the camera only through the height below which they
-    /// are cut off ([`Scene::view_floor`]), and a camera that sees nothing below `self`'s
-    /// is served by them (its image equals that of a scene prepared for it to rounding:
-    /// the beams may reach deeper than it needs, so a ray's candidate ranges can differ in
-    /// their last bits; with the same floor, bit for bit). A camera that sees deeper gets
-    /// everything built again. What is computed per camera: its per-beam view data and
-    /// the checks (under the surface, above the floor). For previews and shots where only
-    /// the camera moves (docs/model.md §7).
+    /// the new camera ([`Scene::serves`]): they depend on the camera only through the height
+    /// below which they are cut off ([`Scene::view_floor`]). Its image then equals that of a
+    /// scene prepared for it within the paths' accuracy, bit for bit at the same cut-off
+    /// height: the kept beams may reach deeper than it needs, which changes which segment
+    /// boxes its rays meet (so the ends of their candidate ranges) and the beams' lengths
+    /// that scale the kernel's tolerances (so which rays the general path takes). A camera
+    /// that sees deeper gets everything built again, while `self` lives: a caller short of
+    /// memory asks [`Scene::serves`] first and drops `self` before loading. What is
+    /// computed per camera: its per-beam view data and the checks. The reach diagnostics use
+    /// the kept beams' box. For previews and shots where only the camera moves
+    /// (docs/model.md §7).
     pub fn with_camera(&self, camera: CameraDesc) -> Result<Scene> {
         let start = std::time::Instant::now();
+        let served = self.serves(&camera);
         let mut desc = self.desc.clone();
         desc.camera = camera;
         super::limits::check(&desc)?;
         let cam = Camera::new(&desc.camera);
-        let floor = view_floor(&cam, self.r_cutoff, desc.water.floor_depth);
-        let served = match (self.view_floor, floor) {
-            (None, _) => true,
-            (Some(old), Some(new)) => new >= old,
-            (Some(_), None) => false,
-        };
         if !served {
-            return Scene::prepare_shared(desc, self.mesh.clone(), self.surface_warnings.clone());
+            return Scene::prepare_shared(desc, self.mesh.clone(), self.mesh_warnings.clone());
         }
         check_camera(&desc, &self.mesh)?;
         let ((camera_inside, views), views_seconds) = timed(|| camera_views(&self.beams, &desc.camera));
@@ -169,6 +183,7 @@ impl Scene {
             surface_bounds: self.surface_bounds,
             beam_bounds: self.beam_bounds,
             times: PrepareTimes { views: views_seconds, ..Default::default() },
+            mesh_warnings: self.mesh_warnings.clone(),
             surface_warnings: self.surface_warnings.clone(),
         };
         if let Some(w) = super::reach::unreachable(&scene) {
@@ -179,8 +194,9 @@ impl Scene {
     }
 
     /// [`Scene::prepare`] of a mesh already shared, with the remarks made on it so far.
-    fn prepare_shared(desc: SceneDesc, mesh: Arc<Mesh>, mut warnings: Vec<String>) -> Result<Scene> {
+    fn prepare_shared(desc: SceneDesc, mesh: Arc<Mesh>, mesh_warnings: Vec<String>) -> Result<Scene> {
         let start = std::time::Instant::now();
+        let mut warnings = mesh_warnings.clone();
         let w = &desc.water;
         let medium = match w.model {
             Model::Physical => Medium {
@@ -243,6 +259,7 @@ impl Scene {
         let mut scene = Scene {
             triangles: mesh.triangles.len(),
             mesh,
+            mesh_warnings,
             surface_warnings: warnings.clone(),
             camera_inside,
             views,

@@ -4,9 +4,10 @@
 //! - [`Lanes`]: N f64 lanes; [`Mask`]: their comparison results; [`Narrow`]: 2N f32 lanes
 //!   (two values per ray, for the integrand's f32 part).
 //! - [`Isa`]: a token that proves the CPU can run one width's instructions, and makes its
-//!   values: [`Scalar`] (N = 1, plain Rust, every CPU), [`Avx2`] (N = 4, AVX2 and FMA) and
-//!   [`Avx512`] (N = 8, AVX-512F and FMA). [`path`] finds the widest this CPU has, capped by
-//!   `SUNSHAFT_SIMD=scalar|avx2|avx512` in the environment.
+//!   values: [`Scalar`] (N = 1, plain Rust, every CPU), [`Avx2`] (N = 4, AVX2 and FMA),
+//!   [`Avx2x2`] (N = 8, pairs of AVX2 registers: [`twice`]) and [`Avx512`] (N = 8,
+//!   AVX-512F and FMA). [`path`] finds the widest this CPU has, capped by
+//!   `SUNSHAFT_SIMD=scalar|avx2|avx2x2|avx512` in the environment.
 //!
 //! Written by hand because the SIMD crates pick their instructions when they are compiled
 //! (`wide` follows the crate's `target-feature` flags, `std::simd` is not stable), while the
@@ -419,7 +420,7 @@ impl Path {
 }
 
 /// The path for this run: the widest this CPU has, at most the one named by
-/// `SUNSHAFT_SIMD` (`scalar`, `avx2` or `avx512`; `none` is `scalar`), found once. A name
+/// `SUNSHAFT_SIMD` (`scalar`, `avx2`, `avx2x2` or `avx512`; `none` is `scalar`), found once. A name
 /// this CPU lacks, or one not in the list, gets a warning on stderr and the widest path.
 pub fn path() -> Path {
     static PATH: std::sync::OnceLock<Path> = std::sync::OnceLock::new();
