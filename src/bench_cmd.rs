@@ -133,8 +133,13 @@ pub fn run_bench(args: BenchArgs) -> Result<()> {
             stride * stride
         );
         println!(
-            "model      triangles  prepare  (surface, beams, BVH, views, other)  render (1920×1080)  EXR write  whole job  rays/s      tests/ray  crossings/ray  scalar path  lane use"
+            "model      triangles  prepare  (surface, beams, BVH, views, other)  render (1920×1080)  EXR write  whole job  rays/s      tests/ray  crossings/ray  ns/crossing  scalar path  lane use"
         );
+        // A crossing's cost: the render's seconds on all workers over the crossings.
+        let workers = match args.threads {
+            0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+            n => n,
+        };
         let dir = tempfile::tempdir()?;
         for model in ["physical", "thesis"] {
             let exr = dir.path().join(format!("{model}.exr"));
@@ -142,7 +147,7 @@ pub fn run_bench(args: BenchArgs) -> Result<()> {
             let full = r.render * (stride * stride) as f64;
             let per_ray = |x: u64| x as f64 / r.totals.rays.max(1) as f64;
             println!(
-                "{model:<10} {:>9}  {:>5.3} s  ({:.3}, {:.3}, {:.3}, {:.3}, {:.3} s)  {:>17.2} s  {:>7.2} s  {:>7.2} s  {:>10.0}  {:>9.1}  {:>13.1}  {:>10.1}%  {:>7.1}%",
+                "{model:<10} {:>9}  {:>5.3} s  ({:.3}, {:.3}, {:.3}, {:.3}, {:.3} s)  {:>17.2} s  {:>7.2} s  {:>7.2} s  {:>10.0}  {:>9.1}  {:>13.1}  {:>11.1}  {:>10.1}%  {:>7.1}%",
                 r.triangles,
                 r.load,
                 r.build.mesh,
@@ -156,6 +161,7 @@ pub fn run_bench(args: BenchArgs) -> Result<()> {
                 r.totals.rays as f64 / r.render,
                 per_ray(r.totals.beam_tests),
                 per_ray(r.totals.crossings),
+                1e9 * r.render * workers as f64 / r.totals.crossings.max(1) as f64,
                 100.0 * r.totals.handed_over as f64 / r.totals.beam_tests.max(1) as f64,
                 100.0 * r.totals.beam_tests as f64 / r.totals.lane_slots.max(1) as f64
             );
