@@ -291,22 +291,41 @@ pub fn render_deep_file_then(
     let mut writer = crate::output::deep::DeepWriter::create(path, w, h, settings.half, settings.compression)?;
     let mut image = Image::new(w, h);
     let mut totals = RayTotals::default();
-    for top in (0..h).step_by(TILE) {
-        let rows = top..(top + TILE).min(h);
-        let (band, deep_rows, t) = render_deep_rows_in(pool, scene, rows.clone(), settings)?;
+    // Band by band, pipelined: while band k's lines are compressed and written (its own
+    // parallel loop, then the sequential writes), band k + 1 renders on the same workers,
+    // which fill each other's idle stretches (the writes, the band's assembly, the last
+    // tiles of a band). Two bands' samples are held at most.
+    let tops: Vec<usize> = (0..h).step_by(TILE).collect();
+    let band = |top: usize| render_deep_rows_in(pool, scene, top..(top + TILE).min(h), settings);
+    let mut pending = match tops.first() {
+        Some(&top) => Some((top, band(top)?)),
+        None => None,
+    };
+    let mut next = 1;
+    while let Some((top, (flat, deep_rows, t))) = pending.take() {
         totals.add(&t);
-        image.pixels[top * w..rows.end * w].copy_from_slice(&band.pixels);
-        // The band's lines compressed on the workers, written in order.
-        let lines: Vec<Result<_>> = pool.install(|| {
-            let w = &writer;
-            (0..deep_rows.counts.len())
-                .into_par_iter()
-                .map(|j| w.encode_line(top + j, &deep_rows.counts[j], &deep_rows.samples[j]))
-                .collect()
-        });
-        for line in lines {
-            writer.write_chunk(line?)?;
-        }
+        let rows = top..(top + TILE).min(h);
+        image.pixels[top * w..rows.end * w].copy_from_slice(&flat.pixels);
+        let following = tops.get(next).copied();
+        next += 1;
+        let write = |writer: &mut crate::output::deep::DeepWriter| -> Result<()> {
+            // The band's lines compressed on the workers, written in order.
+            let lines: Vec<Result<_>> = {
+                let w = &*writer;
+                (0..deep_rows.counts.len())
+                    .into_par_iter()
+                    .map(|j| w.encode_line(top + j, &deep_rows.counts[j], &deep_rows.samples[j]))
+                    .collect()
+            };
+            for line in lines {
+                writer.write_chunk(line?)?;
+            }
+            Ok(())
+        };
+        let (written, rendered) =
+            pool.install(|| rayon::join(|| write(&mut writer), || following.map(|top| band(top).map(|b| (top, b)))));
+        written?;
+        pending = rendered.transpose()?;
         progress(rows.end * w, w * h);
     }
     before_commit();
