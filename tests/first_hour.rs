@@ -6,8 +6,8 @@ mod common;
 
 use common::*;
 use std::fmt::Write as _;
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::process::Stdio;
+use std::time::Duration;
 
 /// An OBJ grid of `n`×`n` cells as a DCC tool exports it in centimetres: 20 m of sea (2000
 /// units across) with waves ±58 cm (±58 units).
@@ -218,19 +218,7 @@ fn interrupt_render(signal: &str, code: i32) {
     // longer than the wait.
     std::thread::sleep(Duration::from_millis(1500));
     assert!(child.try_wait().unwrap().is_none(), "the render ended before the signal");
-    let sent = Command::new("kill").args([signal, &child.id().to_string()]).status().unwrap();
-    assert!(sent.success());
-    let start = Instant::now();
-    let status = loop {
-        if let Some(status) = child.try_wait().unwrap() {
-            break status;
-        }
-        if start.elapsed() > Duration::from_secs(10) {
-            child.kill().unwrap();
-            panic!("the render went on after {signal}");
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    };
+    let status = signal_and_wait(&mut child, signal);
     let stderr = std::fs::read_to_string(&err_path).unwrap();
     assert_eq!(status.code(), Some(code), "{stderr}");
     assert!(stderr.contains("sunshaft: interrupted: nothing written"), "{stderr}");

@@ -76,19 +76,7 @@ fn the_preview_loop_renders_each_change_until_interrupted() {
     assert!(lines[3].contains("rendered in") && !lines[3].contains("the beams kept"), "{lines:?}");
     assert!(check_exr(&dir.path().join("out.exr"), WIDTH, HEIGHT).pixels != second.pixels);
     // Ctrl-C ends it: exit code 130, the last image complete, no temporary left.
-    let sent = std::process::Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
-    assert!(sent.success());
-    let start = Instant::now();
-    let status = loop {
-        if let Some(status) = child.try_wait().unwrap() {
-            break status;
-        }
-        if start.elapsed() > Duration::from_secs(10) {
-            child.kill().unwrap();
-            panic!("the preview loop went on after SIGINT");
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    };
+    let status = signal_and_wait(&mut child, "-INT");
     let stderr = std::fs::read_to_string(&err_path).unwrap();
     assert_eq!(status.code(), Some(130), "{stderr}");
     assert!(stderr.contains("sunshaft: interrupted: wrote out.exr (complete)"), "{stderr}");

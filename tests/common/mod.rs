@@ -108,6 +108,24 @@ pub fn run_with_deadline(mut cmd: Command, args: &[&str], deadline: Duration) ->
     Run { status, stdout, stderr }
 }
 
+/// Sends `signal` (as `kill` names it, e.g. `-INT`) to `child` and waits for it to end,
+/// failing the test (and killing it) if it still runs after 10 s.
+pub fn signal_and_wait(child: &mut std::process::Child, signal: &str) -> ExitStatus {
+    let sent = Command::new("kill").args([signal, &child.id().to_string()]).status().unwrap();
+    assert!(sent.success());
+    let start = Instant::now();
+    loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            return status;
+        }
+        if start.elapsed() > Duration::from_secs(10) {
+            child.kill().unwrap();
+            panic!("sunshaft went on after {signal}");
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
 pub fn run(cmd: Command, args: &[&str]) -> Run {
     run_with_deadline(cmd, args, DEADLINE)
 }
