@@ -9,13 +9,16 @@
 //!    intervals that no end falls inside, and each gets the light of the stretches over it.
 //!    The intervals never overlap, and their light sums to the pixel's exactly (to rounding).
 //!    A stretch of no depth (a ray grazing a beam) is an interval of no depth.
-//! 2. **Bins.** With `max_samples` = N > 0, the pixel's depth range is cut into 8·N equal
-//!    buckets (16 to 256), each stretch's light spread into the buckets it overlaps (as
-//!    above, evenly over its depth), and consecutive buckets merged into at most N bins,
-//!    each closed once the light in front of its back reaches the next N-quantile of the
-//!    pixel's light (summed over R, G and B): each bin holds about 1/N of the pixel, so a
-//!    holdout at any depth, which splits one bin, is off by at most that bin's light. A bin's
-//!    Z and ZBack are where light begins and ends in it. No sort: linear in the stretches.
+//! 2. **Bins.** With `max_samples` = N > 0, a depth range is cut into 8·N equal buckets
+//!    (16 to 256), each stretch's light spread into the buckets it overlaps (as above,
+//!    evenly over its depth), and consecutive buckets merged into at most N bins, each
+//!    closed once the light in front of its back reaches the next N-quantile of the pixel's
+//!    light (summed over R, G and B): each bin holds about 1/N of the pixel, so a holdout at
+//!    any depth, which splits one bin, is off by at most that bin's light. A bin's Z and
+//!    ZBack are where light begins and ends in it. No sort: linear in the stretches. The
+//!    renderer's range is the one its rays cover (`render::deep`), known before a pixel is
+//!    traced, so that each stretch is binned as it comes and never stored; [`bin`]'s is the
+//!    stretches' own.
 //!    N = 0 keeps every elementary interval (sorted: n log n).
 //!
 //! Samples have A = 0 (the light is additive): a holdout at depth z keeps the samples in
@@ -87,10 +90,8 @@ pub struct Scratch {
     events: Vec<(u64, u32)>,
     density: Vec<[f64; 3]>,
     intervals: Vec<Interval>,
-    /// The buckets of [`buckets`]: their light and where light begins and ends in them.
-    light: Vec<[f64; 3]>,
-    begins: Vec<f64>,
-    ends: Vec<f64>,
+    /// The buckets of [`Buckets`].
+    buckets: Vec<Bucket>,
 }
 
 /// The samples of one pixel from its stretches (any order), into `out` (cleared first),
@@ -115,8 +116,8 @@ pub fn bin_within(
     scratch: &mut Scratch,
     out: &mut Vec<Sample>,
 ) {
-    let Scratch { light, begins, ends, intervals, .. } = scratch;
-    let mut buckets = Buckets::new(lo, hi, bucket_count(max_samples), light, begins, ends);
+    let Scratch { buckets, intervals, .. } = scratch;
+    let mut buckets = Buckets::new(lo, hi, bucket_count(max_samples), buckets);
     for s in stretches {
         buckets.add(s);
     }
@@ -139,90 +140,179 @@ impl Grid {
     }
 }
 
+/// N grids side by side, lane = pixel (structure of arrays: [`GridLanes::split`] runs in
+/// SIMD lanes).
+#[derive(Debug, Clone, Copy)]
+pub struct GridLanes<const N: usize> {
+    lo: [f64; N],
+    width: [f64; N],
+    per_depth: [f64; N],
+}
+
+/// Where N stretches (lane = stretch, each on its lane's grid) go among their buckets: the
+/// buckets of their ends, and, for a stretch within one bucket or across one edge (nearly
+/// all), the light and depth range each of the two gets ([`Buckets::put`]).
+#[derive(Debug, Clone, Copy)]
+pub struct Split<const N: usize> {
+    b0: [i32; N],
+    b1: [i32; N],
+    part0: [[f64; N]; 3],
+    part1: [[f64; N]; 3],
+    /// Where the light begins and ends in b0, and in b1.
+    depths: [[f32; N]; 4],
+}
+
+impl<const P: usize> GridLanes<P> {
+    /// The grids, lane by lane.
+    pub fn of(grids: &[Grid; P]) -> Self {
+        GridLanes {
+            lo: std::array::from_fn(|l| grids[l].lo),
+            width: std::array::from_fn(|l| grids[l].width),
+            per_depth: std::array::from_fn(|l| grids[l].per_depth),
+        }
+    }
+
+    /// The split of the stretches [z0, z1] of light `rgb`, lane l on grid l (N ≤ P) of `n`
+    /// buckets. Plain
+    /// loops over the lanes, with no branch: the compiler vectorizes them.
+    ///
+    /// A stretch within one bucket or across one edge (2 : 1 on the production frame) is
+    /// taken without a branch, which would be mispredicted a third of the time: the light in
+    /// front of the edge after b0 goes to b0, the rest to b1 (b0 itself, with no light, when
+    /// the stretch ends in front of the edge). No light is lost: the two parts sum to the
+    /// stretch's light. Plain comparisons, not `f64::min`: depths are never NaN, and its NaN
+    /// rule costs four instructions.
+    #[inline(always)]
+    pub fn split<const N: usize>(&self, n: usize, z0: &[f64; N], z1: &[f64; N], rgb: &[[f64; N]; 3]) -> Split<N> {
+        // Clamped in floating point, so that the conversion cannot overflow (a depth a
+        // rounding below `lo` is bucket 0).
+        let top = (n - 1) as f64;
+        let mut out =
+            Split { b0: [0; N], b1: [0; N], part0: [[0.0; N]; 3], part1: [[0.0; N]; 3], depths: [[0.0; N]; 4] };
+        for l in 0..N {
+            let bucket = |z: f64| ((z - self.lo[l]) * self.per_depth[l]).clamp(0.0, top) as i32;
+            let (b0, b1) = (bucket(z0[l]), bucket(z1[l]));
+            let edge = self.lo[l] + f64::from(b0 + 1) * self.width[l];
+            let back0 = if z1[l] < edge { z1[l] } else { edge };
+            let front1 = if z0[l] > edge { z0[l] } else { edge };
+            // A stretch of no depth has back0 − z0 = 0: all its light goes to b1 = b0.
+            let f0 = (back0 - z0[l]) / (z1[l] - z0[l]).max(f64::MIN_POSITIVE);
+            for ((p0, p1), light) in out.part0.iter_mut().zip(&mut out.part1).zip(rgb) {
+                p0[l] = f0 * light[l];
+                p1[l] = light[l] - p0[l];
+            }
+            (out.b0[l], out.b1[l]) = (b0, b1);
+            let depths = [z0[l], back0, front1, z1[l]];
+            for (d, &v) in out.depths.iter_mut().zip(&depths) {
+                d[l] = v as f32;
+            }
+        }
+        out
+    }
+}
+
 /// How many depth buckets [`Buckets`] uses for `max_samples` bins.
 pub fn bucket_count(max_samples: usize) -> usize {
     (8 * max_samples).clamp(16, 256)
 }
 
-/// Light binned by depth (step 2 above): `n` equal buckets over [lo, hi] in three slices
-/// of `n` entries (their light, and where light begins and ends in each), which the caller
-/// owns, so that many pixels' buckets can live in one buffer.
+/// One depth bucket of [`Buckets`]: its light, and where light begins and ends in it (in
+/// f32, as the samples have them: the rounding is monotone, so the nearest f32 of the
+/// nearest depth is the nearest of the f32 depths). 32 bytes, two to a cache line: a
+/// stretch updates one or two neighbouring buckets, a cache line or two; three arrays made
+/// it three to six, and the deep job was 5% slower.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(C, align(32))]
+pub struct Bucket {
+    light: [f64; 3],
+    begin: f32,
+    end: f32,
+}
+
+impl Bucket {
+    /// A bucket with no light (begins at +∞, ends at −∞).
+    pub const EMPTY: Bucket = Bucket { light: [0.0; 3], begin: f32::INFINITY, end: f32::NEG_INFINITY };
+}
+
+/// Light binned by depth (step 2 above): `n` equal buckets over [lo, hi] in a slice of `n`
+/// entries, which the caller owns, so that many pixels' buckets can live in one buffer.
 pub struct Buckets<'a> {
     grid: Grid,
-    light: &'a mut [[f64; 3]],
-    begins: &'a mut [f64],
-    ends: &'a mut [f64],
+    cells: &'a mut [Bucket],
 }
 
 impl<'a> Buckets<'a> {
-    /// Empty buckets over [lo, hi] in the given vectors (resized to `n` and cleared).
-    pub fn new(
-        lo: f64,
-        hi: f64,
-        n: usize,
-        light: &'a mut Vec<[f64; 3]>,
-        begins: &'a mut Vec<f64>,
-        ends: &'a mut Vec<f64>,
-    ) -> Buckets<'a> {
-        light.clear();
-        light.resize(n, [0.0; 3]);
-        begins.clear();
-        begins.resize(n, f64::INFINITY);
-        ends.clear();
-        ends.resize(n, f64::NEG_INFINITY);
-        Buckets::over(lo, hi, light, begins, ends)
+    /// Empty buckets over [lo, hi] in the given vector (resized to `n` and cleared).
+    pub fn new(lo: f64, hi: f64, n: usize, cells: &'a mut Vec<Bucket>) -> Buckets<'a> {
+        cells.clear();
+        cells.resize(n, Bucket::EMPTY);
+        Buckets::on(Grid::new(lo, hi, n), cells)
     }
 
-    /// Buckets over [lo, hi] in slices that are already cleared (light 0, begins +∞, ends
-    /// −∞), one bucket an entry.
-    pub fn over(
-        lo: f64,
-        hi: f64,
-        light: &'a mut [[f64; 3]],
-        begins: &'a mut [f64],
-        ends: &'a mut [f64],
-    ) -> Buckets<'a> {
-        Buckets::on(Grid::new(lo, hi, light.len()), light, begins, ends)
-    }
-
-    /// Buckets of `grid` in slices that are already cleared.
+    /// Buckets of `grid` in a slice of [`Bucket::EMPTY`] entries, one bucket an entry.
     #[inline(always)]
-    pub fn on(grid: Grid, light: &'a mut [[f64; 3]], begins: &'a mut [f64], ends: &'a mut [f64]) -> Buckets<'a> {
-        Buckets { grid, light, begins, ends }
+    pub fn on(grid: Grid, cells: &'a mut [Bucket]) -> Buckets<'a> {
+        Buckets { grid, cells }
     }
 
     /// Adds a stretch's light, spread evenly over its depth into the buckets it overlaps
     /// (a depth outside [lo, hi] counts in the first or last bucket).
     #[inline(always)]
     pub fn add(&mut self, s: &Stretch) {
-        let n = self.light.len();
-        let Grid { lo, width, per_depth } = self.grid;
-        // `as usize` saturates: a depth a rounding below `lo` is bucket 0.
-        let bucket = |z: f64| (((z - lo) * per_depth) as usize).min(n - 1);
-        let (b0, b1) = (bucket(s.z0), bucket(s.z1));
-        if b0 == b1 {
-            // Most stretches: within one bucket.
-            self.light[b0] = std::array::from_fn(|c| self.light[b0][c] + s.rgb[c]);
-            self.begins[b0] = self.begins[b0].min(s.z0);
-            self.ends[b0] = self.ends[b0].max(s.z1);
+        let grids = GridLanes::<1> { lo: [self.grid.lo], width: [self.grid.width], per_depth: [self.grid.per_depth] };
+        let rgb = s.rgb.map(|c| [c]);
+        let split = grids.split(self.cells.len(), &[s.z0], &[s.z1], &rgb);
+        self.put(&split, 0, &[s.z0], &[s.z1], &rgb);
+    }
+
+    /// Adds lane `l` of `split`, the split of the stretches `z0`, `z1`, `rgb` (lane = stretch),
+    /// made on this grid.
+    #[inline(always)]
+    pub fn put<const N: usize>(
+        &mut self,
+        split: &Split<N>,
+        l: usize,
+        z0: &[f64; N],
+        z1: &[f64; N],
+        rgb: &[[f64; N]; 3],
+    ) {
+        let (b0, b1) = (split.b0[l] as usize, split.b1[l] as usize);
+        if b1 > b0 + 1 {
+            self.add_across(&Stretch { z0: z0[l], z1: z1[l], rgb: rgb.map(|c| c[l]) }, b0, b1);
             return;
         }
-        // Across buckets: the first takes from z0 and the last to z1 (even past [lo, hi], so
-        // that no light is lost to rounding), the ones between their width.
+        let [front0, back0, front1, back1] = split.depths.map(|d| d[l]);
+        let c0 = &mut self.cells[b0];
+        c0.light = std::array::from_fn(|c| c0.light[c] + split.part0[c][l]);
+        c0.begin = if front0 < c0.begin { front0 } else { c0.begin };
+        c0.end = if back0 > c0.end { back0 } else { c0.end };
+        let c1 = &mut self.cells[b1];
+        c1.light = std::array::from_fn(|c| c1.light[c] + split.part1[c][l]);
+        c1.begin = if front1 < c1.begin { front1 } else { c1.begin };
+        c1.end = if back1 > c1.end { back1 } else { c1.end };
+    }
+
+    /// [`Buckets::add`] for a stretch over more than two buckets, `b0` to `b1`: the first
+    /// takes from z0 and the last to z1 (even past [lo, hi], so that no light is lost to
+    /// rounding), the ones between their width.
+    #[inline(never)]
+    fn add_across(&mut self, s: &Stretch, b0: usize, b1: usize) {
+        let Grid { lo, width, .. } = self.grid;
         let len = s.z1 - s.z0;
         for b in b0..=b1 {
             let from = if b == b0 { s.z0 } else { lo + b as f64 * width };
             let to = if b == b1 { s.z1 } else { lo + (b + 1) as f64 * width };
             let fraction = (to - from).max(0.0) / len;
-            self.light[b] = std::array::from_fn(|c| self.light[b][c] + fraction * s.rgb[c]);
-            self.begins[b] = self.begins[b].min(from);
-            self.ends[b] = self.ends[b].max(to);
+            let cell = &mut self.cells[b];
+            cell.light = std::array::from_fn(|c| cell.light[c] + fraction * s.rgb[c]);
+            cell.begin = cell.begin.min(from as f32);
+            cell.end = cell.end.max(to as f32);
         }
     }
 
     /// The light of all buckets (the flat pixel).
     pub fn total(&self) -> [f64; 3] {
-        self.light.iter().fold([0.0; 3], |a, l| std::array::from_fn(|c| a[c] + l[c]))
+        self.cells.iter().fold([0.0; 3], |a, b| std::array::from_fn(|c| a[c] + b.light[c]))
     }
 
     /// At most `max_samples` (≥ 1) samples: the buckets with light merged at the light's
@@ -230,8 +320,8 @@ impl<'a> Buckets<'a> {
     pub fn samples(&self, max_samples: usize, intervals: &mut Vec<Interval>, out: &mut Vec<Sample>) {
         out.clear();
         intervals.clear();
-        for b in 0..self.light.len() {
-            push(intervals, Interval { z0: self.begins[b], z1: self.ends[b], rgb: self.light[b] });
+        for b in self.cells.iter() {
+            push(intervals, Interval { z0: f64::from(b.begin), z1: f64::from(b.end), rgb: b.light });
         }
         let total: f64 = intervals.iter().map(Interval::weight).sum();
         let mut bin: Option<Interval> = None;

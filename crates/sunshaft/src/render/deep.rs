@@ -6,7 +6,7 @@
 
 use super::{RayTotals, TILE, Tracer, for_each_packet, ray_path};
 use crate::accel::PACKET;
-use crate::deep::{self, DeepSettings, Depth, Sample, Stretch};
+use crate::deep::{self, Bucket, Buckets, DeepSettings, Depth, Grid, GridLanes, Sample, Stretch};
 use crate::output::Image;
 use crate::scene::{Rgb, Scene};
 use crate::{Error, Result};
@@ -88,21 +88,25 @@ struct DeepTile {
 struct TileScratch {
     stretches: Vec<Vec<Stretch>>,
     bins: deep::Scratch,
-    /// One packet's stretches, lane by lane (one ray a pixel: see [`deep_tile`]).
-    lanes: [Vec<Stretch>; PACKET],
+    /// Each pixel's depth range: its rays' [r_min, r_max] in depth units.
+    ranges: Vec<(f64, f64)>,
+    /// One packet's buckets, lane after lane, [`deep::bucket_count`] each (one ray a
+    /// pixel: see [`deep_tile`]).
+    buckets: Vec<Bucket>,
+    intervals: Vec<deep::Interval>,
     /// Each pixel's samples at a stride of `max_samples`, until the tile is assembled.
     slots: Vec<Sample>,
     samples: Vec<Sample>,
 }
 
-/// Traces one tile, collecting each pixel's stretches, then bins them.
+/// Traces one tile and bins each pixel's stretches on the grid of its rays' depth range.
 ///
-/// With one ray a pixel, in packets, and merged bins (`max_samples` > 0), a packet's pixels
-/// are complete once it is traced: they are binned right away, from stretch buffers of one
-/// packet that stay in the cache (a tile's stretches, some 200 a pixel, do not: holding them
-/// all made the deep job 2.1× the flat one on the production frame). The samples are the
-/// same either way: each pixel's stretches arrive in the same order (`per_packet` = false
-/// takes the general way, for the test that compares the two).
+/// With one ray a pixel, in packets, and merged bins (`max_samples` > 0), that grid is known
+/// before the packet is traced: each stretch goes into its lane's buckets as the kernel hands
+/// it out, and is never stored (storing some 200 stretches a pixel and binning them after made
+/// the deep job 1.7× the flat one on the production frame). The samples are the same either
+/// way: the buckets take the same stretches in the same order (`per_packet` = false collects
+/// the stretches and bins them after, the general way, for the test that compares the two).
 #[multiversion::multiversion(targets("x86_64+avx2+fma"))]
 #[allow(clippy::too_many_arguments)]
 fn deep_tile(
@@ -128,6 +132,8 @@ fn deep_tile(
     let push = |list: &mut Vec<Stretch>, z: f64, (a, b): (f64, f64), value: Rgb| {
         list.push(Stretch { z0: a * z, z1: b * z, rgb: (value * weight).to_array() });
     };
+    // A ray's depth range, [r_min, r_max] at its depth scale `z`.
+    let range = |ray: &crate::base::Ray, z: f64| (ray.r_min * z, ray.r_max * z);
     let path = ray_path(scene);
     let mut tile = DeepTile {
         flat: Vec::with_capacity(n),
@@ -136,31 +142,39 @@ fn deep_tile(
     };
     let max = settings.max_samples;
     if let Some(path) = path.filter(|_| per_packet && offsets.len() == 1 && max > 0) {
-        let TileScratch { lanes, slots, samples, bins, .. } = scratch;
+        let TileScratch { buckets, intervals, slots, samples, .. } = scratch;
         const NONE: Sample = Sample { z: 0.0, z_back: 0.0, rgb: [0.0; 3] };
+        let nb = deep::bucket_count(max);
         slots.clear();
         slots.resize(n * max, NONE);
         tile.flat.resize(n, [0.0; 3]);
         tile.counts.resize(n, 0);
         for_each_packet(tracer, scene, path, offsets, (x0, x1), (y0, y1), |tracer, packet, at| {
             let z: [f64; PACKET] = std::array::from_fn(|k| packet.get(k).map_or(0.0, |r| scale(r.dir)));
-            lanes.iter_mut().for_each(Vec::clear);
+            let grid = std::array::from_fn(|k| {
+                let (lo, hi) = packet.get(k).map_or((0.0, 0.0), |r| range(r, z[k]));
+                Grid::new(lo, hi, nb)
+            });
+            buckets.clear();
+            buckets.resize(PACKET * nb, Bucket::EMPTY);
             let mut gather = Gather {
                 z,
                 weight,
-                lanes: &mut *lanes,
-                bounds: [(f64::INFINITY, f64::NEG_INFINITY); PACKET],
-                flat: [Rgb::ZERO; PACKET],
+                grid,
+                lanes: GridLanes::of(&grid),
+                nb,
+                buckets: &mut buckets[..],
+                flat: [[0.0; PACKET]; 3],
             };
             let stats = tracer.trace_packet_into(scene, packet, path, &mut gather);
-            let Gather { bounds, flat, .. } = gather;
+            let flat = gather.flat;
             for s in &stats[..packet.len()] {
                 tracer.totals.add(&RayTotals::ray(s));
             }
             for (lane, &pixel) in at.iter().enumerate() {
                 let k = index(pixel);
-                tile.flat[k] = flat[lane].to_array().map(|c| c as f32);
-                deep::bin_within(&lanes[lane], bounds[lane], max, bins, samples);
+                tile.flat[k] = flat.map(|c| c[lane] as f32);
+                Buckets::on(grid[lane], &mut buckets[lane * nb..(lane + 1) * nb]).samples(max, intervals, samples);
                 tile.counts[k] = samples.len() as u32;
                 slots[k * max..k * max + samples.len()].copy_from_slice(samples);
             }
@@ -170,9 +184,12 @@ fn deep_tile(
         }
         return tile;
     }
-    let stretches = &mut scratch.stretches;
+    let TileScratch { stretches, ranges, .. } = scratch;
     stretches.resize_with(n, Vec::new);
     stretches.iter_mut().for_each(Vec::clear);
+    ranges.clear();
+    ranges.resize(n, (f64::INFINITY, f64::NEG_INFINITY));
+    let mut cover = |k: usize, (lo, hi): (f64, f64)| ranges[k] = (ranges[k].0.min(lo), ranges[k].1.max(hi));
     match path {
         None => {
             for j in y0..y1 {
@@ -180,6 +197,7 @@ fn deep_tile(
                     for &(a, b) in offsets {
                         let ray = scene.ray(scene.camera.direction(i, j, a, b));
                         let z = scale(ray.dir);
+                        cover(index((i, j)), range(&ray, z));
                         let list = &mut stretches[index((i, j))];
                         let stats = tracer.trace(scene, &ray, |_, c| push(list, z, (c.span.a, c.span.b), c.value));
                         tracer.totals.add(&RayTotals::ray(&stats));
@@ -190,6 +208,9 @@ fn deep_tile(
         Some(path) => {
             for_each_packet(tracer, scene, path, offsets, (x0, x1), (y0, y1), |tracer, packet, at| {
                 let z: [f64; PACKET] = std::array::from_fn(|k| packet.get(k).map_or(0.0, |r| scale(r.dir)));
+                for (lane, ray) in packet.iter().enumerate() {
+                    cover(index(at[lane]), range(ray, z[lane]));
+                }
                 let stats = tracer.trace_packet(scene, packet, path, |lane, _, c| {
                     push(&mut stretches[index(at[lane])], z[lane], (c.span.a, c.span.b), c.value)
                 });
@@ -200,8 +221,12 @@ fn deep_tile(
         }
     }
     let samples = &mut scratch.samples;
-    for list in &stretches[..n] {
-        deep::bin(list, max, &mut scratch.bins, samples);
+    for (list, &bounds) in stretches[..n].iter().zip(&scratch.ranges[..n]) {
+        if max == 0 {
+            deep::bin(list, 0, &mut scratch.bins, samples);
+        } else {
+            deep::bin_within(list, bounds, max, &mut scratch.bins, samples);
+        }
         tile.flat.push(flat_sum(list));
         tile.counts.push(samples.len() as u32);
         tile.samples.extend_from_slice(samples);
@@ -209,53 +234,73 @@ fn deep_tile(
     tile
 }
 
-/// One packet's stretches gathered lane by lane (one ray a pixel), with each lane's depth
-/// range and flat sum kept as its stretches come: the kernel's valued pieces straight from
-/// its lanes ([`super::Pieces::take`]: no call per stretch), the others one by one. A
-/// stretch's depths and light are those `Tracer::trace_packet`'s sink would give.
+/// One packet's stretches binned lane by lane (one ray a pixel) as they come, each lane's
+/// flat sum kept too: the kernel's valued pieces straight from its lanes
+/// ([`super::Pieces::take`]: no call per stretch), the others one by one. A stretch's depths
+/// and light are those `Tracer::trace_packet`'s sink would give.
 struct Gather<'a> {
     /// Each lane's depth per unit r (`deep.z`, scene units).
     z: [f64; PACKET],
     /// The light's weight (one over the samples a pixel).
     weight: f64,
-    lanes: &'a mut [Vec<Stretch>; PACKET],
-    bounds: [(f64, f64); PACKET],
-    flat: [Rgb; PACKET],
+    /// Each lane's buckets: where they lie, how many a lane, and their contents, lane
+    /// after lane (cleared).
+    grid: [Grid; PACKET],
+    lanes: GridLanes<PACKET>,
+    nb: usize,
+    buckets: &'a mut [Bucket],
+    /// Each lane's flat sum, channel by channel.
+    flat: [[f64; PACKET]; 3],
 }
 
 impl Gather<'_> {
-    /// Adds a stretch [a, b] in r of light `value` to lane `lane`.
+    /// The buckets of lane `lane`.
     #[inline(always)]
-    fn add(&mut self, lane: usize, (a, b): (f64, f64), value: Rgb) {
-        let (z0, z1) = (a * self.z[lane], b * self.z[lane]);
-        let rgb = value * self.weight;
-        let bounds = &mut self.bounds[lane];
-        *bounds = (bounds.0.min(z0), bounds.1.max(z1));
-        self.flat[lane] += rgb;
-        self.lanes[lane].push(Stretch { z0, z1, rgb: rgb.to_array() });
+    fn buckets(&mut self, lane: usize) -> Buckets<'_> {
+        Buckets::on(self.grid[lane], &mut self.buckets[lane * self.nb..(lane + 1) * self.nb])
     }
 }
 
 impl super::Pieces for Gather<'_> {
+    /// The valued pieces of all lanes at once: their depths, light and split among the
+    /// buckets in lanes (vectorized), then each lane's buckets updated.
     #[inline(always)]
     fn take<const N: usize>(&mut self, out: &super::packet::BeamOut<N>, stats: &mut [super::RayStats; PACKET]) -> u32 {
         let valued = out.pieces & out.valued;
+        if valued == 0 {
+            return 0;
+        }
+        let (mut z0, mut z1, mut rgb) = ([0.0; N], [0.0; N], [[0.0; N]; 3]);
+        for l in 0..N {
+            // In increasing r, as `integrate::piece_span` orders a piece's ends.
+            let (r0, r1) = (out.r0[l], out.r1[l]);
+            let (a, b) = if r0 <= r1 { (r0, r1) } else { (r1, r0) };
+            (z0[l], z1[l]) = (a * self.z[l], b * self.z[l]);
+            let on = valued >> l & 1 == 1;
+            for ((light, flat), value) in rgb.iter_mut().zip(&mut self.flat).zip(&out.value) {
+                light[l] = value[l] * self.weight;
+                flat[l] += if on { light[l] } else { 0.0 };
+            }
+            stats[l].crossings += u64::from(valued >> l & 1);
+        }
+        let split = self.lanes.split(self.nb, &z0, &z1, &rgb);
         let mut bits = valued;
         while bits != 0 {
             let lane = bits.trailing_zeros() as usize;
             bits &= bits - 1;
-            // In increasing r, as `integrate::piece_span` orders a piece's ends.
-            let (r0, r1) = (out.r0[lane], out.r1[lane]);
-            let span = if r0 <= r1 { (r0, r1) } else { (r1, r0) };
-            self.add(lane, span, Rgb::new(out.value[0][lane], out.value[1][lane], out.value[2][lane]));
-            stats[lane].crossings += 1;
+            self.buckets(lane).put(&split, lane, &z0, &z1, &rgb);
         }
         valued
     }
 
     #[inline(always)]
     fn piece(&mut self, lane: usize, _: u32, c: crate::integrate::Contribution) {
-        self.add(lane, (c.span.a, c.span.b), c.value);
+        let z = self.z[lane];
+        let rgb = c.value * self.weight;
+        for (f, v) in self.flat.iter_mut().zip(rgb.to_array()) {
+            f[lane] += v;
+        }
+        self.buckets(lane).add(&Stretch { z0: c.span.a * z, z1: c.span.b * z, rgb: rgb.to_array() });
     }
 }
 
