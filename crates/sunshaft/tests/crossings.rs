@@ -123,8 +123,9 @@ fn brute_s(b: &Beam, ray: &Ray) -> Rgb {
 fn sample_s(b: &Beam, ray: &Ray, s: f64) -> Rgb {
     let m = medium();
     let w = ray.dir;
-    let e1 = b.e()[0] + s * b.f()[0];
-    let e2 = b.e()[1] + s * b.f()[1];
+    let (p, t) = (b.p(), b.t());
+    let e1 = (p[1] - p[0]) + s * (t[1] - t[0]);
+    let e2 = (p[2] - p[0]) + s * (t[2] - t[0]);
     // P0 + s t0 + λ1 e1 + λ2 e2 = C + r w.
     let mat = DMat3::from_cols(e1, e2, -w);
     if mat.determinant().abs() < 1e-14 {

@@ -174,8 +174,6 @@ pub fn make_beam(p: [DVec3; 3], t: [DVec3; 3], flux: Rgb, settings: &BeamSetting
     let mut beam = Beam {
         p,
         t,
-        e,
-        f,
         c,
         c_len: c.map(|v| v.length()),
         flux,

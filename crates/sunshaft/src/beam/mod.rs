@@ -28,11 +28,8 @@ pub struct Beam {
     p: [DVec3; 3],
     /// Refracted unit directions at the vertices.
     t: [DVec3; 3],
-    /// E_k = P_k − P0 and F_k = t_k − t0 (k = 1, 2).
-    e: [DVec3; 2],
-    f: [DVec3; 2],
-    /// e1(s) × e2(s) = c0 + s c1 + s² c2, with e_k(s) = E_k + s F_k: twice the caustic
-    /// triangle's area vector A_c(s).
+    /// e1(s) × e2(s) = c0 + s c1 + s² c2, with e_k(s) = E_k + s F_k, E_k = P_k − P0 and
+    /// F_k = t_k − t0 (k = 1, 2): twice the caustic triangle's area vector A_c(s).
     c: [DVec3; 3],
     /// |c0|, |c1|, |c2|: |e1(s) × e2(s)| ≤ |c0| + s|c1| + s²|c2| for s ≥ 0.
     c_len: [f64; 3],
@@ -71,18 +68,6 @@ impl Beam {
     #[inline(always)]
     pub fn t(&self) -> &[DVec3; 3] {
         &self.t
-    }
-
-    /// [`Beam`]'s `e` (see the field).
-    #[inline(always)]
-    pub fn e(&self) -> &[DVec3; 2] {
-        &self.e
-    }
-
-    /// [`Beam`]'s `f` (see the field).
-    #[inline(always)]
-    pub fn f(&self) -> &[DVec3; 2] {
-        &self.f
     }
 
     /// [`Beam`]'s `c` (see the field).
@@ -224,8 +209,10 @@ impl Beam {
     /// plane: v = x − P0 − s t0 = λ1 e1 + λ2 e2.
     #[inline]
     pub fn lambda_at(&self, x: DVec3, s: f64) -> Option<[f64; 3]> {
-        let e1 = self.e[0] + s * self.f[0];
-        let e2 = self.e[1] + s * self.f[1];
+        // E_k = P_k − P0 and F_k = t_k − t0 (k = 1, 2), as `build::make_beam` has them.
+        let (p, t) = (&self.p, &self.t);
+        let e1 = (p[1] - p[0]) + s * (t[1] - t[0]);
+        let e2 = (p[2] - p[0]) + s * (t[2] - t[0]);
         let n = e1.cross(e2);
         let nn = n.length_squared();
         if nn <= 0.0 {

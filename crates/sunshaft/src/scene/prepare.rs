@@ -325,8 +325,10 @@ fn timed<T>(f: impl FnOnce() -> T) -> (T, f64) {
 /// What the sweep precomputes per beam for rays from the camera: whether the camera lies in
 /// each beam (when every view ray starts at it, `near` = 0), and each beam seen from it.
 fn camera_views(beams: &[Beam], cam: &CameraDesc) -> (Option<Vec<bool>>, Vec<Viewed>) {
-    let camera_inside = (cam.near == 0.0)
-        .then(|| beams.par_iter().map(|b| b.preimages(cam.position).iter().next().is_some()).collect());
+    // Most beams are far from the camera: `surely_outside` (which never rejects a beam
+    // point) settles them without the beam cubic's roots, which were two thirds of this.
+    let inside = |b: &Beam| !b.surely_outside(cam.position) && b.preimages(cam.position).iter().next().is_some();
+    let camera_inside = (cam.near == 0.0).then(|| beams.par_iter().map(inside).collect());
     (camera_inside, beams.par_iter().map(|b| Viewed::new(b, cam.position)).collect())
 }
 
