@@ -295,7 +295,9 @@ impl Beam {
         let Some((s_lo, s_hi)) = self.s_bounds(x.y) else {
             return false;
         };
-        if s_lo > s_hi {
+        // The same relative margin as the box's below: rounding in the s-bounds must not
+        // reject a point on a cap.
+        if s_lo > s_hi + 1e-9 * (1.0 + self.s_max) {
             return true;
         }
         let (lo, hi) = self.segment_bounds(s_lo, s_hi);

@@ -107,8 +107,9 @@ pub fn bin(stretches: &[Stretch], max_samples: usize, scratch: &mut Scratch, out
     bin_within(stretches, bounds, max_samples, scratch, out);
 }
 
-/// [`bin`] with `max_samples` ≥ 1 and the stretches' depth range (lo, hi) already known
-/// (the nearest z0 and the farthest z1; a caller that gathers the stretches tracks it).
+/// [`bin`] with `max_samples` ≥ 1 on the buckets of the depth range (lo, hi): the
+/// stretches' own (the nearest z0 and the farthest z1), or one that holds them (the
+/// renderer's, its rays' range; a depth outside counts in the first or last bucket).
 pub fn bin_within(
     stretches: &[Stretch],
     (lo, hi): (f64, f64),
@@ -192,10 +193,20 @@ impl<const P: usize> GridLanes<P> {
         for l in 0..N {
             let bucket = |z: f64| ((z - self.lo[l]) * self.per_depth[l]).clamp(0.0, top) as i32;
             let (b0, b1) = (bucket(z0[l]), bucket(z1[l]));
+            // The edge after b0, clamped to the stretch: the floor above and this product can
+            // disagree by a rounding, and an edge outside [z0, z1] would give b0 a negative
+            // share (and, for a stretch of no depth, an enormous one).
             let edge = self.lo[l] + f64::from(b0 + 1) * self.width[l];
-            let back0 = if z1[l] < edge { z1[l] } else { edge };
-            let front1 = if z0[l] > edge { z0[l] } else { edge };
-            // A stretch of no depth has back0 − z0 = 0: all its light goes to b1 = b0.
+            let edge = if edge < z0[l] {
+                z0[l]
+            } else if edge > z1[l] {
+                z1[l]
+            } else {
+                edge
+            };
+            let (back0, front1) = (edge, edge);
+            // Within one bucket back0 = z1, so f0 = 1; a stretch of no depth has back0 − z0 = 0:
+            // all its light goes to b1 = b0.
             let f0 = (back0 - z0[l]) / (z1[l] - z0[l]).max(f64::MIN_POSITIVE);
             for ((p0, p1), light) in out.part0.iter_mut().zip(&mut out.part1).zip(rgb) {
                 p0[l] = f0 * light[l];

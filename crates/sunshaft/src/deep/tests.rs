@@ -129,3 +129,34 @@ fn a_holdout_is_exact_unmerged_and_within_a_bin_merged() {
         }
     }
 }
+
+/// A stretch of no depth just past a bucket edge, or at the top of the range, and stretches
+/// whose ends lie within a rounding of an edge: no light lost or made, none negative, and no
+/// sample that begins after it ends (the edge after a stretch's bucket is clamped to it).
+#[test]
+fn stretches_at_bucket_edges_keep_their_light() {
+    let (lo, hi) = (1.783, 7.957);
+    let width = (hi - lo) / 16.0;
+    let mut cases = vec![vec![grey(lo, hi, 1.0), grey(hi, hi, 0.5)], vec![grey(lo, hi, 1.0), grey(lo, lo, 0.25)]];
+    for b in 1..16 {
+        let edge = lo + b as f64 * width;
+        for z in [edge.next_down(), edge, edge.next_up()] {
+            cases.push(vec![
+                grey(lo, hi, 1.0),
+                grey(z, z, 0.5),
+                grey(z, z + 0.3 * width, 0.5),
+                grey(z - 0.2 * width, z, 0.5),
+            ]);
+        }
+    }
+    for (k, s) in cases.iter().enumerate() {
+        let want: f64 = s.iter().map(|s| s.rgb[0]).sum();
+        let (mut scratch, mut out) = (Scratch::default(), Vec::new());
+        bin_within(s, (lo, hi), 2, &mut scratch, &mut out);
+        let got = flatten(&out)[0];
+        assert!((got - want).abs() <= 1e-6 * want, "case {k}: {got} of {want}: {out:?}");
+        for x in &out {
+            assert!(x.rgb.iter().all(|&c| c >= 0.0) && x.z <= x.z_back, "case {k}: {x:?}");
+        }
+    }
+}

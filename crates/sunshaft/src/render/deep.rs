@@ -1,8 +1,8 @@
 //! Rendering deep pixels: the same rays and kernels as the flat render, each crossed
 //! stretch handed out with its depth range ([`Tracer::trace_packet`]'s sink) instead of only
-//! summed, and binned per pixel into samples ([`crate::deep::bin`]). A band of rows at a
-//! time, so that a caller can write each band's scanlines and let them go (a deep image is
-//! never held whole).
+//! summed, and binned per pixel ([`crate::deep`]'s buckets, on the depth range of the pixel's
+//! rays) into samples. A band of rows at a time, so that a caller can write each band's
+//! scanlines and let them go (a deep image is never held whole).
 
 use super::{RayTotals, TILE, Tracer, for_each_packet, ray_path};
 use crate::accel::PACKET;
@@ -383,27 +383,38 @@ mod tests {
     use crate::scene::file::default_scene;
 
     /// Binning each packet's pixels as soon as it is traced gives the samples (and flat
-    /// pixels) that binning the whole tile's stretches at the end gives, bit for bit.
+    /// pixels) that binning the whole tile's stretches at the end gives, bit for bit: in
+    /// both models (the thesis model leaves the kernel's pieces whose series would not do to
+    /// `Pieces::piece`, one by one), and with the stretches the kernel hands over.
     #[test]
     fn binning_per_packet_is_binning_per_tile() {
-        let set: Vec<String> =
-            ["camera.width=40", "camera.height=24", "surface.ocean.resolution=32", "deep.max_samples=3"]
-                .map(String::from)
-                .to_vec();
-        let scene = Scene::load(default_scene(&set).unwrap()).unwrap();
-        assert!(ray_path(&scene).is_some(), "the default scene takes the packet kernel");
-        let offsets = scene.camera.offsets();
-        let settings = &scene.desc.deep;
-        let (mut tracer, mut scratch) = (Tracer::default(), TileScratch::default());
-        let mut samples = 0;
-        for (x0, y0) in [(0, 0), (16, 0), (32, 16)] {
-            let (xs, ys) = ((x0, (x0 + TILE).min(40)), (y0, (y0 + TILE).min(24)));
-            let a = deep_tile(&mut tracer, &mut scratch, &scene, &offsets, xs, ys, settings, true);
-            let b = deep_tile(&mut tracer, &mut scratch, &scene, &offsets, xs, ys, settings, false);
-            assert_eq!((a.counts.clone(), a.flat.clone()), (b.counts, b.flat), "tile at {x0}, {y0}");
-            assert_eq!(a.samples, b.samples, "tile at {x0}, {y0}");
-            samples += a.samples.len();
+        for model in ["physical", "thesis"] {
+            let set: Vec<String> = [
+                "camera.width=40",
+                "camera.height=24",
+                "surface.ocean.resolution=32",
+                "deep.max_samples=3",
+                &format!("water.model=\"{model}\""),
+            ]
+            .map(String::from)
+            .to_vec();
+            let scene = Scene::load(default_scene(&set).unwrap()).unwrap();
+            assert!(ray_path(&scene).is_some(), "the default scene takes the packet kernel");
+            let offsets = scene.camera.offsets();
+            let settings = &scene.desc.deep;
+            let (mut tracer, mut scratch) = (Tracer::default(), TileScratch::default());
+            let mut samples = 0;
+            for (x0, y0) in [(0, 0), (16, 0), (32, 16)] {
+                let (xs, ys) = ((x0, (x0 + TILE).min(40)), (y0, (y0 + TILE).min(24)));
+                let a = deep_tile(&mut tracer, &mut scratch, &scene, &offsets, xs, ys, settings, true);
+                let b = deep_tile(&mut tracer, &mut scratch, &scene, &offsets, xs, ys, settings, false);
+                assert_eq!((a.counts.clone(), a.flat.clone()), (b.counts, b.flat), "{model}: tile at {x0}, {y0}");
+                assert_eq!(a.samples, b.samples, "{model}: tile at {x0}, {y0}");
+                samples += a.samples.len();
+            }
+            assert!(samples > 100, "{model}: too few samples to compare: {samples}");
+            // Stretches the kernel handed to the general path come through `Pieces::piece`.
+            assert!(model == "thesis" || tracer.totals.handed_over > 0, "{model}: nothing handed over");
         }
-        assert!(samples > 100, "too few samples to compare: {samples}");
     }
 }
