@@ -248,7 +248,7 @@ fn ray_range(r: &Ray) -> (f32, f32) {
     ((r.r_min as f32) * 0.999 - 1e-3, (r.r_max as f32) * 1.001 + 1e-3)
 }
 
-/// Collapses the binary hierarchy (root first, as [`build_rec`] returns it) into 4-wide
+/// Collapses the binary hierarchy (root first, as [`build`] returns it) into 4-wide
 /// nodes: each takes up to four descendants, opening the largest interior one first.
 fn collapse(bin: &[Node]) -> Vec<Node4> {
     let mut out = Vec::with_capacity(bin.len() / 2 + 1);
@@ -413,7 +413,12 @@ fn build(prims: &mut Vec<Prim>) -> Vec<Node> {
         .enumerate()
         .map(|(i, p)| Item { c: p.bounds.centroid().to_array(), index: i as u32 })
         .collect();
-    let nodes = build_rec(&mut items, prims, 0);
+    // One vector for the whole tree, each subtree built into its own part of it (in
+    // parallel at the top): no subtree's nodes are copied into its parent's, which for the
+    // 515,000 boxes of the production surface was some 40 MB of fresh memory.
+    let mut nodes = vec![Node { bounds: Aabb::EMPTY, first: 0, count: 0 }; node_count(items.len())];
+    let (root, rest) = nodes.split_first_mut().expect("at least the root");
+    build_sub(&mut items, prims, 0, root, rest, 1);
     *prims = items.par_iter().map(|it| prims[it.index as usize]).collect();
     nodes
 }
@@ -425,52 +430,55 @@ struct Item {
     index: u32,
 }
 
-/// Subtrees with more primitives than this are built in parallel (rayon::join), each into
-/// its own vector; smaller ones go straight into their parent's.
+/// Subtrees with more primitives than this are built in parallel (rayon::join).
 const PARALLEL_PRIMS: usize = 1 << 15;
 
-/// The subtree over `items` (reordered in place; `items[0]` is at `offset` in leaf
-/// order): its nodes, root first, with child indices relative to the returned vector.
-fn build_rec(items: &mut [Item], prims: &[Prim], offset: usize) -> Vec<Node> {
-    if items.len() <= PARALLEL_PRIMS {
-        let mut nodes = vec![Node { bounds: Aabb::EMPTY, first: 0, count: 0 }];
-        build_into(items, prims, offset, &mut nodes, 0);
-        return nodes;
+/// How many nodes the tree over `n` items has ([`split`] halves at n/2; leaves hold at most
+/// [`LEAF_SIZE`]). The halves of a level differ by at most one, so a level has at most two
+/// sizes: the recursion is memoized on them.
+fn node_count(n: usize) -> usize {
+    fn count(n: usize, memo: &mut Vec<(usize, usize)>) -> usize {
+        if n <= LEAF_SIZE {
+            return 1;
+        }
+        if let Some(&(_, c)) = memo.iter().find(|(m, _)| *m == n) {
+            return c;
+        }
+        let c = 1 + count(n / 2, memo) + count(n - n / 2, memo);
+        memo.push((n, c));
+        c
     }
-    let mid = split(items);
-    let (left, right) = items.split_at_mut(mid);
-    let (l, r) = rayon::join(|| build_rec(left, prims, offset), || build_rec(right, prims, offset + mid));
-    // Layout: [root, left root, right root, rest of left, rest of right].
-    let mut nodes = Vec::with_capacity(1 + l.len() + r.len());
-    nodes.push(Node { bounds: l[0].bounds.union(r[0].bounds), first: 1, count: 0 });
-    let l_base = 3; // left subtree's nodes after its root start here
-    let r_base = 3 + l.len() - 1;
-    let fix = |n: &Node, base: usize| {
-        if n.count == 0 { Node { first: (base + n.first as usize - 1) as u32, ..*n } } else { *n }
-    };
-    nodes.push(fix(&l[0], l_base));
-    nodes.push(fix(&r[0], r_base));
-    nodes.extend(l[1..].iter().map(|n| fix(n, l_base)));
-    nodes.extend(r[1..].iter().map(|n| fix(n, r_base)));
-    nodes
+    count(n, &mut Vec::new())
 }
 
-/// The subtree over `items` into `nodes`, its root at `nodes[at]` (already there), its
-/// other nodes appended (both children of a node next to each other).
-fn build_into(items: &mut [Item], prims: &[Prim], offset: usize, nodes: &mut Vec<Node>, at: usize) {
+/// The subtree over `items` (reordered in place; `items[0]` is at `offset` in leaf order):
+/// its root into `root`, its other nodes into `rest` (exactly `node_count(items.len()) − 1`
+/// of them), whose first is node `base` of the tree. Layout: the root's two children first
+/// (they must be next to each other), then the rest of the left subtree, then the rest of
+/// the right one.
+fn build_sub(items: &mut [Item], prims: &[Prim], offset: usize, root: &mut Node, rest: &mut [Node], base: usize) {
     if items.len() <= LEAF_SIZE {
         let bounds = items.iter().fold(Aabb::EMPTY, |a, it| a.union(prims[it.index as usize].bounds));
-        nodes[at] = Node { bounds, first: offset as u32, count: items.len() as u32 };
+        *root = Node { bounds, first: offset as u32, count: items.len() as u32 };
         return;
     }
     let mid = split(items);
+    let parallel = items.len() > PARALLEL_PRIMS;
     let (left, right) = items.split_at_mut(mid);
-    let children = nodes.len();
-    nodes.extend([Node { bounds: Aabb::EMPTY, first: 0, count: 0 }; 2]);
-    build_into(left, prims, offset, nodes, children);
-    build_into(right, prims, offset + mid, nodes, children + 1);
-    let bounds = nodes[children].bounds.union(nodes[children + 1].bounds);
-    nodes[at] = Node { bounds, first: children as u32, count: 0 };
+    let (kids, rest) = rest.split_at_mut(2);
+    let (l_rest, r_rest) = rest.split_at_mut(node_count(left.len()) - 1);
+    let (l_root, r_root) = kids.split_at_mut(1);
+    let (l_base, r_base) = (base + 2, base + 2 + l_rest.len());
+    if parallel {
+        rayon::join(
+            || build_sub(left, prims, offset, &mut l_root[0], l_rest, l_base),
+            || build_sub(right, prims, offset + mid, &mut r_root[0], r_rest, r_base),
+        );
+    } else {
+        build_sub(left, prims, offset, &mut l_root[0], l_rest, l_base);
+        build_sub(right, prims, offset + mid, &mut r_root[0], r_rest, r_base);
+    }
+    *root = Node { bounds: l_root[0].bounds.union(r_root[0].bounds), first: base as u32, count: 0 };
 }
 
 /// Splits `items` at their median on the longest axis of their centroids (reordering
@@ -543,6 +551,32 @@ mod tests {
 
     /// Every point of a beam segment, x(λ, s) = Σ λ_i (P_i + s t_i) for λ in the triangle and
     /// s in the segment's range, lies in its box and in its diagonal slabs (sheared frame).
+    /// The memoized count is the plain recursion's, and every node of a built tree is
+    /// written (none left at the placeholder).
+    #[test]
+    fn node_count_is_the_trees() {
+        fn plain(n: usize) -> usize {
+            if n <= LEAF_SIZE { 1 } else { 1 + plain(n / 2) + plain(n - n / 2) }
+        }
+        for n in (0..3000).chain([65_537, 1 << 17, 514_935]) {
+            assert_eq!(node_count(n), plain(n), "n = {n}");
+        }
+        let mut prims: Vec<Prim> = (0..5000)
+            .map(|i| {
+                let x = (i as f32 * 0.618).fract() * 10.0;
+                Prim {
+                    bounds: Aabb::from_f64(DVec3::splat(x as f64), DVec3::splat(x as f64 + 1.0)),
+                    ..Prim::PLACEHOLDER
+                }
+            })
+            .collect();
+        let nodes = build(&mut prims);
+        assert_eq!(nodes.len(), plain(5000));
+        let leaves: u32 = nodes.iter().map(|n| n.count).sum();
+        assert_eq!(leaves, 5000, "every box in one leaf");
+        assert!(nodes.iter().all(|n| n.bounds.lo[0] <= n.bounds.hi[0]), "a node left empty");
+    }
+
     #[test]
     fn segment_bounds_hold_the_segment() {
         let beams = beams();
