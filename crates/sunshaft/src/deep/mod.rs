@@ -16,9 +16,9 @@
 //!    light (summed over R, G and B): each bin holds about 1/N of the pixel, so a holdout at
 //!    any depth, which splits one bin, is off by at most that bin's light. A bin's Z and
 //!    ZBack are where light begins and ends in it. No sort: linear in the stretches. The
-//!    renderer's range is the one its rays cover (`render::deep`), known before a pixel is
-//!    traced, so that each stretch is binned as it comes and never stored; [`bin`]'s is the
-//!    stretches' own.
+//!    renderer's range is the part of its rays inside the beams' box (`render::deep`),
+//!    known before a pixel is traced, so that each stretch is binned as it comes and never
+//!    stored; [`bin`]'s is the stretches' own.
 //!    N = 0 keeps every elementary interval (sorted: n log n).
 //!
 //! Samples have A = 0 (the light is additive): a holdout at depth z keeps the samples in

@@ -132,8 +132,14 @@ fn deep_tile(
     let push = |list: &mut Vec<Stretch>, z: f64, (a, b): (f64, f64), value: Rgb| {
         list.push(Stretch { z0: a * z, z1: b * z, rgb: (value * weight).to_array() });
     };
-    // A ray's depth range, [r_min, r_max] at its depth scale `z`.
-    let range = |ray: &crate::base::Ray, z: f64| (ray.r_min * z, ray.r_max * z);
+    // A ray's depth range at its depth scale `z`: the part of [r_min, r_max] inside the
+    // beams' box (every stretch lies there: where the ray runs past the surface patch or
+    // the beams' ends, no bucket is spent on depths without light).
+    let range = |ray: &crate::base::Ray, z: f64| {
+        let span = scene.beam_bounds.and_then(|b| b.span(ray.origin, ray.dir, ray.r_min, ray.r_max));
+        let (a, b) = span.unwrap_or((ray.r_min, ray.r_min));
+        (a * z, b * z)
+    };
     let path = ray_path(scene);
     let mut tile = DeepTile {
         flat: Vec::with_capacity(n),
@@ -416,5 +422,30 @@ mod tests {
             // Stretches the kernel handed to the general path come through `Pieces::piece`.
             assert!(model == "thesis" || tracer.totals.handed_over > 0, "{model}: nothing handed over");
         }
+    }
+
+    /// Where the rays run on past the beams (a 16 m patch seen across), the buckets span
+    /// only the part of each ray inside the beams' box, so the bins keep their shares of
+    /// the light: nearly every pixel gets its `max_samples` (buckets over each ray's whole
+    /// range gave 7.45 a lit pixel on average at 160×90).
+    #[test]
+    fn buckets_span_the_beams_not_the_whole_ray() {
+        let set: Vec<String> = [
+            "camera.width=80",
+            "camera.height=45",
+            "surface.ocean.size=16",
+            "surface.ocean.resolution=32",
+            "camera.look_at=[0.0, -5.0, -10.0]",
+        ]
+        .map(String::from)
+        .to_vec();
+        let scene = Scene::load(default_scene(&set).unwrap()).unwrap();
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+        let (_, rows, _) = render_deep_rows_in(&pool, &scene, 0..45, &scene.desc.deep).unwrap();
+        let counts: Vec<u32> = rows.counts.concat();
+        let lit = counts.iter().filter(|&&c| c > 0).count();
+        assert!(lit > 1000, "{lit} lit pixels");
+        let mean = f64::from(counts.iter().sum::<u32>()) / lit as f64;
+        assert!(mean > 7.8, "{mean} samples a lit pixel (max_samples 8)");
     }
 }

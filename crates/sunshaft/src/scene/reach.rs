@@ -52,12 +52,18 @@ impl Bounds {
 
     /// Whether the ray `origin + r dir`, r ∈ [r_min, r_max], meets the box (slab test).
     pub fn hit(&self, origin: DVec3, dir: DVec3, r_min: f64, r_max: f64) -> bool {
+        self.span(origin, dir, r_min, r_max).is_some()
+    }
+
+    /// The part [a, b] of r ∈ [r_min, r_max] where the ray `origin + r dir` is in the box
+    /// (slab test); `None` if it misses it.
+    pub fn span(&self, origin: DVec3, dir: DVec3, r_min: f64, r_max: f64) -> Option<(f64, f64)> {
         let (mut lo, mut hi) = (r_min, r_max);
         for a in 0..3 {
             let (o, d) = (origin[a], dir[a]);
             if d == 0.0 {
                 if o < self.min[a] || o > self.max[a] {
-                    return false;
+                    return None;
                 }
                 continue;
             }
@@ -65,7 +71,7 @@ impl Bounds {
             lo = lo.max(t0.min(t1));
             hi = hi.min(t0.max(t1));
         }
-        lo <= hi
+        (lo <= hi).then_some((lo, hi))
     }
 }
 
@@ -224,5 +230,12 @@ mod tests {
         assert!(!b.hit(o, -DVec3::Y, 0.0, 10.0));
         assert!(!b.hit(o, DVec3::X, 0.0, 10.0));
         assert!(Bounds::of([]).is_none());
+        // The span: from 3 m (the box's bottom) to 5 m (its top), clipped to the range.
+        assert_eq!(b.span(o, DVec3::Y, 0.0, 10.0), Some((3.0, 5.0)));
+        assert_eq!(b.span(o, DVec3::Y, 3.5, 4.0), Some((3.5, 4.0)));
+        assert_eq!(b.span(o, DVec3::Y, 0.0, 2.9), None);
+        // Slanted, from inside: out through the side x = 1 at r = √2.
+        let (_, out) = b.span(DVec3::new(0.0, -1.0, 0.0), DVec3::new(1.0, 1.0, 0.0).normalize(), 0.0, 10.0).unwrap();
+        assert!((out - 2f64.sqrt()).abs() < 1e-12, "{out}");
     }
 }
