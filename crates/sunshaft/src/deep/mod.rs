@@ -159,8 +159,9 @@ pub struct Split<const N: usize> {
     b1: [i32; N],
     part0: [[f64; N]; 3],
     part1: [[f64; N]; 3],
-    /// Where the light begins and ends in b0, and in b1.
-    depths: [[f32; N]; 4],
+    /// Where the light begins (z0), crosses from b0 to b1 (the edge, clamped to the stretch)
+    /// and ends (z1).
+    depths: [[f32; N]; 3],
 }
 
 impl<const P: usize> GridLanes<P> {
@@ -174,8 +175,7 @@ impl<const P: usize> GridLanes<P> {
     }
 
     /// The split of the stretches [z0, z1] of light `rgb`, lane l on grid l (N ≤ P) of `n`
-    /// buckets. Plain
-    /// loops over the lanes, with no branch: the compiler vectorizes them.
+    /// buckets. Plain loops over the lanes, with no branch: the compiler vectorizes them.
     ///
     /// A stretch within one bucket or across one edge (2 : 1 on the production frame) is
     /// taken without a branch, which would be mispredicted a third of the time: the light in
@@ -189,7 +189,7 @@ impl<const P: usize> GridLanes<P> {
         // rounding below `lo` is bucket 0).
         let top = (n - 1) as f64;
         let mut out =
-            Split { b0: [0; N], b1: [0; N], part0: [[0.0; N]; 3], part1: [[0.0; N]; 3], depths: [[0.0; N]; 4] };
+            Split { b0: [0; N], b1: [0; N], part0: [[0.0; N]; 3], part1: [[0.0; N]; 3], depths: [[0.0; N]; 3] };
         for l in 0..N {
             let bucket = |z: f64| ((z - self.lo[l]) * self.per_depth[l]).clamp(0.0, top) as i32;
             let (b0, b1) = (bucket(z0[l]), bucket(z1[l]));
@@ -204,16 +204,15 @@ impl<const P: usize> GridLanes<P> {
             } else {
                 edge
             };
-            let (back0, front1) = (edge, edge);
-            // Within one bucket back0 = z1, so f0 = 1; a stretch of no depth has back0 − z0 = 0:
-            // all its light goes to b1 = b0.
-            let f0 = (back0 - z0[l]) / (z1[l] - z0[l]).max(f64::MIN_POSITIVE);
+            // Within one bucket the edge is z1, so f0 = 1; a stretch of no depth has
+            // edge − z0 = 0: all its light goes to b1 = b0.
+            let f0 = (edge - z0[l]) / (z1[l] - z0[l]).max(f64::MIN_POSITIVE);
             for ((p0, p1), light) in out.part0.iter_mut().zip(&mut out.part1).zip(rgb) {
                 p0[l] = f0 * light[l];
                 p1[l] = light[l] - p0[l];
             }
             (out.b0[l], out.b1[l]) = (b0, b1);
-            let depths = [z0[l], back0, front1, z1[l]];
+            let depths = [z0[l], edge, z1[l]];
             for (d, &v) in out.depths.iter_mut().zip(&depths) {
                 d[l] = v as f32;
             }
@@ -270,9 +269,8 @@ impl<'a> Buckets<'a> {
     /// (a depth outside [lo, hi] counts in the first or last bucket).
     #[inline(always)]
     pub fn add(&mut self, s: &Stretch) {
-        let grids = GridLanes::<1> { lo: [self.grid.lo], width: [self.grid.width], per_depth: [self.grid.per_depth] };
         let rgb = s.rgb.map(|c| [c]);
-        let split = grids.split(self.cells.len(), &[s.z0], &[s.z1], &rgb);
+        let split = GridLanes::of(&[self.grid]).split(self.cells.len(), &[s.z0], &[s.z1], &rgb);
         self.put(&split, 0, &[s.z0], &[s.z1], &rgb);
     }
 
@@ -292,15 +290,15 @@ impl<'a> Buckets<'a> {
             self.add_across(&Stretch { z0: z0[l], z1: z1[l], rgb: rgb.map(|c| c[l]) }, b0, b1);
             return;
         }
-        let [front0, back0, front1, back1] = split.depths.map(|d| d[l]);
+        let [front, edge, back] = split.depths.map(|d| d[l]);
         let c0 = &mut self.cells[b0];
         c0.light = std::array::from_fn(|c| c0.light[c] + split.part0[c][l]);
-        c0.begin = if front0 < c0.begin { front0 } else { c0.begin };
-        c0.end = if back0 > c0.end { back0 } else { c0.end };
+        c0.begin = if front < c0.begin { front } else { c0.begin };
+        c0.end = if edge > c0.end { edge } else { c0.end };
         let c1 = &mut self.cells[b1];
         c1.light = std::array::from_fn(|c| c1.light[c] + split.part1[c][l]);
-        c1.begin = if front1 < c1.begin { front1 } else { c1.begin };
-        c1.end = if back1 > c1.end { back1 } else { c1.end };
+        c1.begin = if edge < c1.begin { edge } else { c1.begin };
+        c1.end = if back > c1.end { back } else { c1.end };
     }
 
     /// [`Buckets::add`] for a stretch over more than two buckets, `b0` to `b1`: the first
