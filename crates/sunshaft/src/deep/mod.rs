@@ -25,6 +25,9 @@
 //! front of z whole and the one that straddles z in proportion of its depth in front
 //! ([`holdout`], OpenEXR's rule for a volumetric sample of no opacity).
 
+#[cfg(target_arch = "x86_64")]
+pub mod avx512;
+
 /// A crossed stretch of one ray: its depth range (in output units, [`DeepSettings::z`]) and
 /// its light.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -333,9 +336,13 @@ impl<'a> Buckets<'a> {
             push(intervals, Interval { z0: f64::from(b.begin), z1: f64::from(b.end), rgb: b.light });
         }
         let total: f64 = intervals.iter().map(Interval::weight).sum();
+        // The light in front of the back of the bin that closes at quantile q (computed
+        // when q changes, not per interval: a division each was a tenth of this function).
+        let share = |q: usize| total * q as f64 / max_samples as f64;
         let mut bin: Option<Interval> = None;
         let mut before = 0.0;
         let mut quantile = 1;
+        let mut next = share(quantile);
         for &interval in intervals.iter() {
             before += interval.weight();
             let merged = match bin {
@@ -346,11 +353,12 @@ impl<'a> Buckets<'a> {
             };
             // Close the bin once the light up to its back reaches the next quantile (the last
             // bin takes whatever remains).
-            if quantile < max_samples && before >= total * quantile as f64 / max_samples as f64 {
+            if quantile < max_samples && before >= next {
                 out.push(merged.sample());
                 bin = None;
-                while quantile < max_samples && before >= total * quantile as f64 / max_samples as f64 {
+                while quantile < max_samples && before >= next {
                     quantile += 1;
+                    next = share(quantile);
                 }
             } else {
                 bin = Some(merged);

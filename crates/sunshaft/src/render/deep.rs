@@ -107,7 +107,7 @@ struct TileScratch {
 /// the deep job 1.7× the flat one on the production frame). The samples are the same either
 /// way: the buckets take the same stretches in the same order (`per_packet` = false collects
 /// the stretches and bins them after, the general way, for the test that compares the two).
-#[multiversion::multiversion(targets("x86_64+avx2+fma"))]
+#[multiversion::multiversion(targets("x86_64+avx512f+avx512vl+avx2+fma", "x86_64+avx2+fma"))]
 #[allow(clippy::too_many_arguments)]
 fn deep_tile(
     tracer: &mut Tracer,
@@ -164,6 +164,11 @@ fn deep_tile(
             buckets.clear();
             buckets.resize(PACKET * nb, Bucket::EMPTY);
             let mut gather = Gather {
+                #[cfg(target_arch = "x86_64")]
+                avx512: match path {
+                    crate::simd::Path::Avx512(isa) => Some(isa),
+                    _ => None,
+                },
                 z,
                 weight,
                 grid,
@@ -245,6 +250,10 @@ fn deep_tile(
 /// ([`super::Pieces::take`]: no call per stretch), the others one by one. A stretch's depths
 /// and light are those `Tracer::trace_packet`'s sink would give.
 struct Gather<'a> {
+    /// The CPU's AVX-512, where the kernel runs on it: the buckets updated eight lanes at a
+    /// time ([`deep::avx512::put8`]).
+    #[cfg(target_arch = "x86_64")]
+    avx512: Option<crate::simd::Avx512>,
     /// Each lane's depth per unit r (`deep.z`, scene units).
     z: [f64; PACKET],
     /// The light's weight (one over the samples a pixel).
@@ -288,6 +297,25 @@ impl super::Pieces for Gather<'_> {
                 flat[l] += if on { light[l] } else { 0.0 };
             }
             stats[l].crossings += u64::from(valued >> l & 1);
+        }
+        #[cfg(target_arch = "x86_64")]
+        if let Some(isa) = self.avx512 {
+            // Eight lanes (the AVX-512 kernel's) at once; those over more than two buckets
+            // after, one by one.
+            let eight = |a: &[f64; N]| <[f64; 8]>::try_from(&a[..]).ok();
+            if let (Some(a), Some(b), [Some(r), Some(g), Some(bl)]) =
+                (eight(&z0), eight(&z1), rgb.each_ref().map(eight))
+            {
+                let mut bits =
+                    deep::avx512::put8(isa, &self.lanes, self.nb, self.buckets, &a, &b, [&r, &g, &bl], valued as u8);
+                while bits != 0 {
+                    let lane = bits.trailing_zeros() as usize;
+                    bits &= bits - 1;
+                    let s = Stretch { z0: a[lane], z1: b[lane], rgb: [r[lane], g[lane], bl[lane]] };
+                    self.buckets(lane).add(&s);
+                }
+                return valued;
+            }
         }
         let split = self.lanes.split(self.nb, &z0, &z1, &rgb);
         let mut bits = valued;
