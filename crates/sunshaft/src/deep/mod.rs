@@ -310,11 +310,12 @@ impl<'a> Buckets<'a> {
     #[inline(never)]
     fn add_across(&mut self, s: &Stretch, b0: usize, b1: usize) {
         let Grid { lo, width, .. } = self.grid;
-        let len = s.z1 - s.z0;
+        // One division a stretch, not one a bucket (b1 > b0 + 1: the stretch has depth).
+        let per_len = 1.0 / (s.z1 - s.z0);
         for b in b0..=b1 {
             let from = if b == b0 { s.z0 } else { lo + b as f64 * width };
             let to = if b == b1 { s.z1 } else { lo + (b + 1) as f64 * width };
-            let fraction = (to - from).max(0.0) / len;
+            let fraction = (to - from).max(0.0) * per_len;
             let cell = &mut self.cells[b];
             cell.light = std::array::from_fn(|c| cell.light[c] + fraction * s.rgb[c]);
             cell.begin = cell.begin.min(from as f32);

@@ -6,23 +6,24 @@
 //! smaller than the raw bytes is stored raw: the reader tells by its size.
 //!
 //! Written here by hand: the `exr` crate has these codings but does not expose them, and
-//! they are a few lines each. zlib itself comes from the `flate2` crate.
+//! they are a few lines each. The zlib streams are written by libdeflate (the `libdeflater`
+//! crate) and read by the `flate2` crate.
 
-use std::io::{Read, Write};
+use std::io::Read;
 
 /// Interleaves and delta-codes `raw` (the first two steps above).
 pub fn predict(raw: &[u8]) -> Vec<u8> {
     let half = raw.len().div_ceil(2);
-    let mut out = vec![0u8; raw.len()];
-    for (i, &b) in raw.iter().enumerate() {
-        out[if i % 2 == 0 { i / 2 } else { half + i / 2 }] = b;
+    let mut t = vec![0u8; raw.len()];
+    let (evens, odds) = t.split_at_mut(half);
+    for ((e, o), pair) in evens.iter_mut().zip(odds.iter_mut().chain(std::iter::once(&mut 0))).zip(raw.chunks(2)) {
+        *e = pair[0];
+        *o = pair.get(1).copied().unwrap_or(0);
     }
-    let mut previous = out.first().copied().unwrap_or(0);
-    for b in out.iter_mut().skip(1) {
-        let current = *b;
-        *b = current.wrapping_sub(previous).wrapping_add(128);
-        previous = current;
-    }
+    // Each byte minus the one before (a plain map over pairs: it vectorizes).
+    let mut out = Vec::with_capacity(t.len());
+    out.extend(t.first().copied());
+    out.extend(t.windows(2).map(|w| w[1].wrapping_sub(w[0]).wrapping_add(128)));
     out
 }
 
@@ -89,13 +90,25 @@ pub fn unrle(coded: &[u8], expected: usize) -> Option<Vec<u8>> {
     (out.len() == expected).then_some(out)
 }
 
-/// A zlib stream of `data`, at level 4 (OpenEXR's default; level 1 trades a few percent of
-/// the deep job for a quarter larger files: BENCHMARKS.md).
+/// A zlib stream of `data`, by libdeflate at its level 1 (the `libdeflater` crate; OpenEXR
+/// 3.2 and later compress with libdeflate too). On the production frame's deep lines it is
+/// as small as zlib's level 3 in half the time (and as fast as zlib's level 1, whose stream
+/// is a quarter larger): BENCHMARKS.md, deep output, fourth pass.
 pub fn deflate(data: &[u8]) -> Vec<u8> {
-    let mut e = flate2::write::ZlibEncoder::new(Vec::with_capacity(data.len() / 2 + 64), flate2::Compression::new(4));
-    // Writing into a Vec cannot fail.
-    e.write_all(data).expect("in memory");
-    e.finish().expect("in memory")
+    thread_local! {
+        // A compressor holds some hundred kilobytes of tables: one a thread, not one a line.
+        static COMPRESSOR: std::cell::RefCell<libdeflater::Compressor> =
+            std::cell::RefCell::new(libdeflater::Compressor::new(
+                libdeflater::CompressionLvl::new(1).expect("level 1 is one of libdeflate's"),
+            ));
+    }
+    COMPRESSOR.with_borrow_mut(|c| {
+        let mut out = vec![0; c.zlib_compress_bound(data.len())];
+        // The bound holds any input: the compression cannot run out of room.
+        let n = c.zlib_compress(data, &mut out).expect("within libdeflate's bound");
+        out.truncate(n);
+        out
+    })
 }
 
 /// Inflates a zlib stream that must give exactly `expected` bytes.

@@ -98,6 +98,15 @@ pub struct DeepStats {
     pub pixels: u64,
 }
 
+/// Appends each sample's `value` bytes to `data`.
+fn put<const B: usize>(data: &mut Vec<u8>, samples: &[Sample], value: impl Fn(&Sample) -> [u8; B]) {
+    let at = data.len();
+    data.resize(at + B * samples.len(), 0);
+    for (bytes, s) in data[at..].chunks_exact_mut(B).zip(samples) {
+        bytes.copy_from_slice(&value(s));
+    }
+}
+
 /// One scanline's chunk, encoded and compressed, with what it holds.
 #[derive(Debug, Clone)]
 pub struct EncodedLine {
@@ -217,25 +226,19 @@ impl DeepWriter {
             let cumulative = i32::try_from(sum).map_err(|_| err(format!("scanline {y}: over 2³¹ samples")))?;
             table.extend_from_slice(&cumulative.to_le_bytes());
         }
+        // Channel after channel (A, B, G, R, Z, ZBack), each sample's value in turn.
         let colour_bytes = if self.half { 2 } else { 4 };
         let mut data = Vec::with_capacity(samples.len() * (4 * colour_bytes + 8));
-        for channel in 0..CHANNELS.len() {
-            for s in samples {
-                let v = match channel {
-                    0 => 0.0,
-                    1 => s.rgb[2],
-                    2 => s.rgb[1],
-                    3 => s.rgb[0],
-                    4 => s.z,
-                    _ => s.z_back,
-                };
-                if channel < 4 && self.half {
-                    data.extend_from_slice(&half::f16::from_f32(v).to_le_bytes());
-                } else {
-                    data.extend_from_slice(&v.to_le_bytes());
-                }
+        data.resize(colour_bytes * samples.len(), 0); // A = 0 (+0 in half and in float)
+        for c in [2, 1, 0] {
+            if self.half {
+                put(&mut data, samples, |s| half::f16::from_f32(s.rgb[c]).to_le_bytes());
+            } else {
+                put(&mut data, samples, |s| s.rgb[c].to_le_bytes());
             }
         }
+        put(&mut data, samples, |s| s.z.to_le_bytes());
+        put(&mut data, samples, |s| s.z_back.to_le_bytes());
         let unpacked = data.len() as u64;
         let (table, data) = (self.compression.pack(table), self.compression.pack(data));
         let mut chunk = Vec::with_capacity(28 + table.len() + data.len());
