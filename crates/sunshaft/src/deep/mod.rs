@@ -120,12 +120,11 @@ pub fn bin_within(
     scratch: &mut Scratch,
     out: &mut Vec<Sample>,
 ) {
-    let Scratch { buckets, intervals, .. } = scratch;
-    let mut buckets = Buckets::new(lo, hi, bucket_count(max_samples), buckets);
+    let mut buckets = Buckets::new(lo, hi, bucket_count(max_samples), &mut scratch.buckets);
     for s in stretches {
         buckets.add(s);
     }
-    buckets.samples(max_samples, intervals, out);
+    buckets.samples(max_samples, out);
 }
 
 /// Where the buckets of one pixel lie: `n` equal ones from `lo`.
@@ -329,14 +328,14 @@ impl<'a> Buckets<'a> {
     }
 
     /// At most `max_samples` (≥ 1) samples: the buckets with light merged at the light's
-    /// quantiles, into `out` (cleared first); `intervals` is scratch.
-    pub fn samples(&self, max_samples: usize, intervals: &mut Vec<Interval>, out: &mut Vec<Sample>) {
+    /// quantiles, into `out` (cleared first). Straight from the buckets, two passes (the
+    /// total, then the bins); buckets never overlap but at a shared edge, so no interval
+    /// needs merging first as [`elementary`]'s do.
+    pub fn samples(&self, max_samples: usize, out: &mut Vec<Sample>) {
         out.clear();
-        intervals.clear();
-        for b in self.cells.iter() {
-            push(intervals, Interval { z0: f64::from(b.begin), z1: f64::from(b.end), rgb: b.light });
-        }
-        let total: f64 = intervals.iter().map(Interval::weight).sum();
+        let interval = |b: &Bucket| Interval { z0: f64::from(b.begin), z1: f64::from(b.end), rgb: b.light };
+        // A bucket without light weighs 0 (and adds nothing: every weight is ≥ 0).
+        let total: f64 = self.cells.iter().map(|b| interval(b).weight()).sum();
         // The light in front of the back of the bin that closes at quantile q (computed
         // when q changes, not per interval: a division each was a tenth of this function).
         let share = |q: usize| total * q as f64 / max_samples as f64;
@@ -344,7 +343,7 @@ impl<'a> Buckets<'a> {
         let mut before = 0.0;
         let mut quantile = 1;
         let mut next = share(quantile);
-        for &interval in intervals.iter() {
+        for interval in self.cells.iter().filter(|b| b.light != [0.0; 3]).map(interval) {
             before += interval.weight();
             let merged = match bin {
                 Some(b) => {

@@ -93,7 +93,6 @@ struct TileScratch {
     /// One packet's buckets, lane after lane, [`deep::bucket_count`] each (one ray a
     /// pixel: see [`deep_tile`]).
     buckets: Vec<Bucket>,
-    intervals: Vec<deep::Interval>,
     /// Each pixel's samples at a stride of `max_samples`, until the tile is assembled.
     slots: Vec<Sample>,
     samples: Vec<Sample>,
@@ -148,7 +147,7 @@ fn deep_tile(
     };
     let max = settings.max_samples;
     if let Some(path) = path.filter(|_| per_packet && offsets.len() == 1 && max > 0) {
-        let TileScratch { buckets, intervals, slots, samples, .. } = scratch;
+        let TileScratch { buckets, slots, samples, .. } = scratch;
         const NONE: Sample = Sample { z: 0.0, z_back: 0.0, rgb: [0.0; 3] };
         let nb = deep::bucket_count(max);
         slots.clear();
@@ -185,7 +184,7 @@ fn deep_tile(
             for (lane, &pixel) in at.iter().enumerate() {
                 let k = index(pixel);
                 tile.flat[k] = flat.map(|c| c[lane] as f32);
-                Buckets::on(grid[lane], &mut buckets[lane * nb..(lane + 1) * nb]).samples(max, intervals, samples);
+                Buckets::on(grid[lane], &mut buckets[lane * nb..(lane + 1) * nb]).samples(max, samples);
                 tile.counts[k] = samples.len() as u32;
                 slots[k * max..k * max + samples.len()].copy_from_slice(samples);
             }
