@@ -311,15 +311,21 @@ impl<'a> Buckets<'a> {
         let Grid { lo, width, .. } = self.grid;
         // One division a stretch, not one a bucket (b1 > b0 + 1: the stretch has depth).
         let per_len = 1.0 / (s.z1 - s.z0);
-        for b in b0..=b1 {
-            let from = if b == b0 { s.z0 } else { lo + b as f64 * width };
-            let to = if b == b1 { s.z1 } else { lo + (b + 1) as f64 * width };
-            let fraction = (to - from).max(0.0) * per_len;
-            let cell = &mut self.cells[b];
-            cell.light = std::array::from_fn(|c| cell.light[c] + fraction * s.rgb[c]);
+        let edge = |b: usize| lo + b as f64 * width;
+        let add = |cell: &mut Bucket, light: [f64; 3], from: f64, to: f64| {
+            cell.light = std::array::from_fn(|c| cell.light[c] + light[c]);
             cell.begin = cell.begin.min(from as f32);
             cell.end = cell.end.max(to as f32);
+        };
+        let share = |from: f64, to: f64| s.rgb.map(|c| (to - from).max(0.0) * per_len * c);
+        let (first, last) = (edge(b0 + 1), edge(b1));
+        add(&mut self.cells[b0], share(s.z0, first), s.z0, first);
+        // The buckets between take one share each, of their width.
+        let inner = s.rgb.map(|c| width * per_len * c);
+        for b in b0 + 1..b1 {
+            add(&mut self.cells[b], inner, edge(b), edge(b + 1));
         }
+        add(&mut self.cells[b1], share(last, s.z1), last, s.z1);
     }
 
     /// The light of all buckets (the flat pixel).

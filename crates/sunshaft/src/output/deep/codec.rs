@@ -16,9 +16,12 @@ pub fn predict(raw: &[u8]) -> Vec<u8> {
     let half = raw.len().div_ceil(2);
     let mut t = vec![0u8; raw.len()];
     let (evens, odds) = t.split_at_mut(half);
-    for ((e, o), pair) in evens.iter_mut().zip(odds.iter_mut().chain(std::iter::once(&mut 0))).zip(raw.chunks(2)) {
-        *e = pair[0];
-        *o = pair.get(1).copied().unwrap_or(0);
+    let pairs = raw.chunks_exact(2);
+    if let Some(&last) = pairs.remainder().first() {
+        evens[half - 1] = last;
+    }
+    for ((e, o), pair) in evens.iter_mut().zip(odds.iter_mut()).zip(pairs) {
+        (*e, *o) = (pair[0], pair[1]);
     }
     // Each byte minus the one before (a plain map over pairs: it vectorizes).
     let mut out = Vec::with_capacity(t.len());
