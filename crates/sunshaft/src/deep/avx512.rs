@@ -210,7 +210,7 @@ mod tests {
             let split = lanes.split(nb, &z0, &z1, &rgb);
             for l in (0..8).filter(|l| valued >> l & 1 == 1) {
                 Buckets::on(grids[l], &mut b[l * nb..(l + 1) * nb]).put(&split, l, &z0, &z1, &rgb);
-                let k = (split.b1[l] - split.b0[l]).clamp(0, 2) as usize;
+                let k = (split.b1[l] - split.b0[l]).clamp(0.0, 2.0) as usize;
                 kinds[k] += 1;
             }
             assert_eq!(left & !valued, 0, "round {round}: a lane left that was not given");

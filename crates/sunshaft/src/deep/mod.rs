@@ -157,8 +157,10 @@ pub struct GridLanes<const N: usize> {
 /// all), the light and depth range each of the two gets ([`Buckets::put`]).
 #[derive(Debug, Clone, Copy)]
 pub struct Split<const N: usize> {
-    b0: [i32; N],
-    b1: [i32; N],
+    /// The buckets, as floating-point integers (the split's lanes convert nothing: a
+    /// conversion to an integer does not vectorize; [`Buckets::put`] converts its lane's).
+    b0: [f64; N],
+    b1: [f64; N],
     part0: [[f64; N]; 3],
     part1: [[f64; N]; 3],
     /// Where the light begins (z0), crosses from b0 to b1 (the edge, clamped to the stretch)
@@ -187,18 +189,18 @@ impl<const P: usize> GridLanes<P> {
     /// rule costs four instructions.
     #[inline(always)]
     pub fn split<const N: usize>(&self, n: usize, z0: &[f64; N], z1: &[f64; N], rgb: &[[f64; N]; 3]) -> Split<N> {
-        // Clamped in floating point, so that the conversion cannot overflow (a depth a
-        // rounding below `lo` is bucket 0).
+        // Clamped, so that the conversion in `put` cannot overflow (a depth a rounding below
+        // `lo` is bucket 0).
         let top = (n - 1) as f64;
         let mut out =
-            Split { b0: [0; N], b1: [0; N], part0: [[0.0; N]; 3], part1: [[0.0; N]; 3], depths: [[0.0; N]; 3] };
+            Split { b0: [0.0; N], b1: [0.0; N], part0: [[0.0; N]; 3], part1: [[0.0; N]; 3], depths: [[0.0; N]; 3] };
         for l in 0..N {
-            let bucket = |z: f64| ((z - self.lo[l]) * self.per_depth[l]).clamp(0.0, top) as i32;
+            let bucket = |z: f64| ((z - self.lo[l]) * self.per_depth[l]).clamp(0.0, top).floor();
             let (b0, b1) = (bucket(z0[l]), bucket(z1[l]));
             // The edge after b0, clamped to the stretch: the floor above and this product can
             // disagree by a rounding, and an edge outside [z0, z1] would give b0 a negative
             // share (and, for a stretch of no depth, an enormous one).
-            let edge = self.lo[l] + f64::from(b0 + 1) * self.width[l];
+            let edge = self.lo[l] + (b0 + 1.0) * self.width[l];
             let edge = if edge < z0[l] {
                 z0[l]
             } else if edge > z1[l] {
@@ -292,7 +294,7 @@ impl<'a> Buckets<'a> {
             self.add_across(&Stretch { z0: z0[l], z1: z1[l], rgb: rgb.map(|c| c[l]) }, b0, b1);
             return;
         }
-        let [front, edge, back] = split.depths.map(|d| d[l]);
+        let (front, edge, back) = (split.depths[0][l], split.depths[1][l], split.depths[2][l]);
         let c0 = &mut self.cells[b0];
         c0.light = std::array::from_fn(|c| c0.light[c] + split.part0[c][l]);
         c0.begin = if front < c0.begin { front } else { c0.begin };
