@@ -27,6 +27,11 @@ pub struct BenchArgs {
     /// minutes; BENCHMARKS.md gives measured times).
     #[arg(long, value_delimiter = ',', default_value = "64,128,256")]
     pub grids: Vec<usize>,
+    /// Rounds of the deep part: each renders the flat frame and then each deep one, so that
+    /// flat and deep interleave; the rows give medians, "×flat" the median of the rounds'
+    /// ratios (on a noisy machine, one round's ratio is off by several percent).
+    #[arg(long, default_value_t = 1)]
+    pub runs: usize,
 }
 
 /// The production frame (BENCHMARKS.md), as overrides of the default scene.
@@ -312,49 +317,75 @@ fn deep_part(args: &BenchArgs) -> Result<()> {
         ("production frame (physical)", production("physical", 1920 / stride, 1080 / stride), &[8, 16]),
         ("default scene (960×540)", Vec::new(), &[0, 8, 16]),
     ];
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let runs = args.runs.max(1);
     for (name, overrides, maxima) in cases {
         println!("\n## Deep output: {name}");
+        if runs > 1 {
+            println!("({runs} rounds, flat and deep interleaved: medians)");
+        }
         println!(
             "max_samples  render   ×flat  EXR+deep write  whole job  deep file     samples  per pixel (min/mean/max)  peak memory"
         );
-        reset_peak_memory();
-        // The flat frame's scene is dropped before the deep ones load (one scene at a time,
-        // as in a process of its own).
-        let scene = Scene::load(file::default_scene(&overrides)?)?;
-        let clock = Instant::now();
-        let (image, _) = sunshaft::render::render_rows_in(&pool, &scene, 0..scene.camera.height, &|_, _| {})?;
-        let flat = clock.elapsed().as_secs_f64();
-        drop(scene);
-        let clock = Instant::now();
-        sunshaft::output::exr::write_exr(&dir.path().join("flat.exr"), &image)?;
-        let write = clock.elapsed().as_secs_f64();
-        let mb = peak_memory_mb().unwrap_or(0.0);
-        println!(
-            "flat         {flat:>6.2} s  1.00  {write:>12.2} s  {:>7.2} s  -             -        -                         {mb:.0} MB",
-            flat + write
-        );
-        for &max in maxima {
-            let mut o = overrides.clone();
-            o.push(format!("deep.max_samples={max}"));
+        // Per row (flat first, then each maximum): its render and write times, round by round.
+        let mut times: Vec<(Vec<f64>, Vec<f64>)> = vec![(Vec::new(), Vec::new()); maxima.len() + 1];
+        let mut last = Vec::new();
+        let mut flat_mb = 0.0;
+        for _ in 0..runs {
             reset_peak_memory();
-            let scene = Scene::load(file::default_scene(&o)?)?;
-            let deep = dir.path().join(format!("deep{max}.exr"));
+            // The flat frame's scene is dropped before the deep ones load (one scene at a
+            // time, as in a process of its own).
+            let scene = Scene::load(file::default_scene(&overrides)?)?;
             let clock = Instant::now();
-            let (image, stats, _) = sunshaft::render::deep::render_deep_file(&pool, &scene, &deep, &|_, _| {})?;
-            let render = clock.elapsed().as_secs_f64();
+            let (image, _) = sunshaft::render::render_rows_in(&pool, &scene, 0..scene.camera.height, &|_, _| {})?;
+            times[0].0.push(clock.elapsed().as_secs_f64());
+            drop(scene);
             let clock = Instant::now();
             sunshaft::output::exr::write_exr(&dir.path().join("flat.exr"), &image)?;
-            let write = clock.elapsed().as_secs_f64();
+            times[0].1.push(clock.elapsed().as_secs_f64());
+            flat_mb = peak_memory_mb().unwrap_or(0.0);
+            last.clear();
+            for (k, &max) in maxima.iter().enumerate() {
+                let mut o = overrides.clone();
+                o.push(format!("deep.max_samples={max}"));
+                reset_peak_memory();
+                let scene = Scene::load(file::default_scene(&o)?)?;
+                let deep = dir.path().join(format!("deep{max}.exr"));
+                let clock = Instant::now();
+                let (image, stats, _) = sunshaft::render::deep::render_deep_file(&pool, &scene, &deep, &|_, _| {})?;
+                times[k + 1].0.push(clock.elapsed().as_secs_f64());
+                let clock = Instant::now();
+                sunshaft::output::exr::write_exr(&dir.path().join("flat.exr"), &image)?;
+                times[k + 1].1.push(clock.elapsed().as_secs_f64());
+                last.push((stats, peak_memory_mb().unwrap_or(0.0)));
+            }
+        }
+        let flats = times[0].0.clone();
+        let (flat, write) = (median(&mut times[0].0.clone()), median(&mut times[0].1.clone()));
+        println!(
+            "flat         {flat:>6.2} s  1.00  {write:>12.2} s  {:>7.2} s  -             -        -                         {flat_mb:.0} MB",
+            flat + write
+        );
+        for (k, &max) in maxima.iter().enumerate() {
+            let (renders, writes) = &times[k + 1];
+            let mut ratios: Vec<f64> = renders.iter().zip(&flats).map(|(d, f)| d / f).collect();
+            let rounds: Vec<String> = ratios.iter().map(|r| format!("{r:.2}")).collect();
+            let (render, write, ratio) =
+                (median(&mut renders.clone()), median(&mut writes.clone()), median(&mut ratios));
+            let (stats, mb) = &last[k];
             println!(
-                "{max:>11}  {render:>6.2} s  {:.2}  {write:>12.2} s  {:>7.2} s  {:>8.1} MB  {:>10}  {} / {:.2} / {}  {:>22.0} MB",
-                render / flat,
+                "{max:>11}  {render:>6.2} s  {ratio:.2}  {write:>12.2} s  {:>7.2} s  {:>8.1} MB  {:>10}  {} / {:.2} / {}  {:>22.0} MB{}",
                 render + write,
                 stats.bytes as f64 / 1e6,
                 stats.samples,
                 stats.min_per_pixel,
                 stats.samples as f64 / stats.pixels.max(1) as f64,
                 stats.max_per_pixel,
-                peak_memory_mb().unwrap_or(0.0)
+                mb,
+                if runs > 1 { format!("  (rounds: {})", rounds.join(" ")) } else { String::new() }
             );
         }
     }
