@@ -73,8 +73,8 @@ unsafe fn put8_in(
     let light = rgb.map(load);
 
     // The buckets of the ends, as `GridLanes::split`: clamped in floating point (max_pd and
-    // min_pd pick as its comparisons do; a NaN becomes 0 here, as `as i32` makes it), then
-    // as integers, which keeps every index inside `cells` whatever the values.
+    // min_pd pick as its comparisons `t > 0`, `t > top` do, a NaN becoming 0), then as
+    // integers, which keeps every index inside `cells` whatever the values.
     let top = _mm512_set1_pd((nb - 1) as f64);
     let bucket = |z: __m512d| {
         let t = _mm512_min_pd(_mm512_max_pd(_mm512_mul_pd(_mm512_sub_pd(z, lo), per), _mm512_setzero_pd()), top);
@@ -159,47 +159,33 @@ mod tests {
     use super::*;
     use crate::deep::{Buckets, Grid};
 
-    /// The eight-lane update gives every bucket the bits that the lane-by-lane one gives
-    /// (split, then put, or the spread over more than two buckets), over many random
-    /// stretches: within one bucket, across one edge, over many, of no depth, outside the
-    /// grid, and on grids of no width.
-    #[test]
-    fn eight_lanes_at_once_are_lane_by_lane() {
-        let Some(isa) = Avx512::detect() else {
-            eprintln!("SKIPPED: this CPU has no AVX-512F; the eight-lane bucket update is not tested here");
-            return;
-        };
-        let nb = 16;
-        let mut seed = 0x9e3779b97f4a7c15u64;
-        let mut rand = move || {
+    /// A small xorshift generator in [0, 1) (the tests need no crate for it).
+    fn rand_from(mut seed: u64) -> impl FnMut() -> f64 {
+        move || {
             seed ^= seed << 13;
             seed ^= seed >> 7;
             seed ^= seed << 17;
             (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
-        let bounds: [(f64, f64); 8] = std::array::from_fn(|l| {
-            let lo = 1.0 + 10.0 * rand();
-            (lo, if l == 5 { lo } else { lo + 0.5 + 5.0 * rand() })
-        });
-        let grids = bounds.map(|(lo, hi)| Grid::new(lo, hi, nb));
+        }
+    }
+
+    /// Feeds `rounds` calls of stretches from `stretch` (round, lane → z0, z1) on `grids` of
+    /// `nb` buckets to both updates; asserts every bucket's bits agree and returns how many
+    /// stretches were within one bucket, across one edge and over more.
+    fn compare(
+        isa: Avx512,
+        nb: usize,
+        grids: [Grid; 8],
+        rounds: usize,
+        rand: &mut impl FnMut() -> f64,
+        mut stretch: impl FnMut(usize, usize, &mut dyn FnMut() -> f64) -> (f64, f64),
+    ) -> [usize; 3] {
         let lanes = GridLanes::of(&grids);
         let (mut a, mut b) = (vec![Bucket::EMPTY; 8 * nb], vec![Bucket::EMPTY; 8 * nb]);
         let mut kinds = [0usize; 3];
-        for round in 0..4000 {
-            // Mostly on the grid, some a little outside.
-            let z0: [f64; 8] = std::array::from_fn(|l| {
-                let (lo, hi) = bounds[l];
-                lo - 0.2 + (hi - lo + 0.4) * rand()
-            });
-            let z1: [f64; 8] = std::array::from_fn(|l| {
-                let len = match round % 4 {
-                    0 => 0.0,
-                    1 => 0.1 * rand(),
-                    2 => 0.3 * rand(),
-                    _ => 2.0 * rand(),
-                };
-                z0[l] + if l == 3 { 0.0 } else { len }
-            });
+        for round in 0..rounds {
+            let ends: [(f64, f64); 8] = std::array::from_fn(|l| stretch(round, l, &mut *rand));
+            let (z0, z1) = (ends.map(|e| e.0), ends.map(|e| e.1));
             let rgb: [[f64; 8]; 3] = std::array::from_fn(|_| std::array::from_fn(|_| rand()));
             let valued = (rand() * 256.0) as u8;
             let left = put8(isa, &lanes, nb, &mut a, &z0, &z1, [&rgb[0], &rgb[1], &rgb[2]], valued);
@@ -215,10 +201,79 @@ mod tests {
             }
             assert_eq!(left & !valued, 0, "round {round}: a lane left that was not given");
         }
-        assert!(kinds.iter().all(|&k| k > 1000), "each kind of stretch often enough: {kinds:?}");
         for (k, (x, y)) in a.iter().zip(&b).enumerate() {
             let bits = |c: &Bucket| (c.light.map(f64::to_bits), c.begin.to_bits(), c.end.to_bits());
-            assert_eq!(bits(x), bits(y), "bucket {} of lane {}", k % nb, k / nb);
+            assert_eq!(bits(x), bits(y), "{nb} buckets: bucket {} of lane {}", k % nb, k / nb);
+        }
+        kinds
+    }
+
+    /// The eight-lane update gives every bucket the bits that the lane-by-lane one gives
+    /// (split, then put, or the spread over more than two buckets), over many random
+    /// stretches: within one bucket, across one edge, over many, of no depth, outside the
+    /// grid, and on grids of no width.
+    #[test]
+    fn eight_lanes_at_once_are_lane_by_lane() {
+        let Some(isa) = Avx512::detect() else {
+            eprintln!("SKIPPED: this CPU has no AVX-512F; the eight-lane bucket update is not tested here");
+            return;
+        };
+        let nb = 16;
+        let mut rand = rand_from(0x9e3779b97f4a7c15);
+        let bounds: [(f64, f64); 8] = std::array::from_fn(|l| {
+            let lo = 1.0 + 10.0 * rand();
+            (lo, if l == 5 { lo } else { lo + 0.5 + 5.0 * rand() })
+        });
+        let grids = bounds.map(|(lo, hi)| Grid::new(lo, hi, nb));
+        let kinds = compare(isa, nb, grids, 4000, &mut rand, |round, l, rand| {
+            // Mostly on the grid, some a little outside.
+            let (lo, hi) = bounds[l];
+            let z0 = lo - 0.2 + (hi - lo + 0.4) * rand();
+            let len = [0.0, 0.1, 0.3, 2.0][round % 4] * rand();
+            (z0, z0 + if l == 3 { 0.0 } else { len })
+        });
+        assert!(kinds.iter().all(|&k| k > 1000), "each kind of stretch often enough: {kinds:?}");
+    }
+
+    /// The same on the odd cases: ends exactly on a bucket edge and one ulp either side, ±0,
+    /// negative and huge depths, stretches whose ends come reversed, grids of one to 256
+    /// buckets, of no width, of a tiny width and at negative depths (a review found the
+    /// lane-by-lane split disagreeing where a product is 0 × ∞; these hold it to put8's
+    /// rule).
+    #[test]
+    fn eight_lanes_agree_on_edges_and_odd_values() {
+        let Some(isa) = Avx512::detect() else {
+            eprintln!("SKIPPED: this CPU has no AVX-512F; the eight-lane bucket update is not tested here");
+            return;
+        };
+        let mut rand = rand_from(0x2545f4914f6cdd1d);
+        for nb in [1, 2, 3, 16, 256] {
+            let bounds: [(f64, f64); 8] = [
+                (0.0, 1.0),
+                (2.0, 2.0),
+                (-3.0, -1.0),
+                (5.0, 5.0 + 1e-300),
+                (1.0, 1e300),
+                (0.5, 7.25),
+                (-0.0, 0.0),
+                (0.0, 1e-310), // one over the width overflows to ∞
+            ];
+            let grids = bounds.map(|(lo, hi)| Grid::new(lo, hi, nb));
+            let kinds = compare(isa, nb, grids, 600, &mut rand, |round, l, rand| {
+                let (lo, hi) = bounds[l];
+                let edge = lo + ((rand() * (nb + 1) as f64) as usize) as f64 * (hi - lo) / nb as f64;
+                let z0 = match round % 7 {
+                    0 => edge,
+                    1 => edge.next_up(),
+                    2 => edge.next_down(),
+                    3 => [0.0, -0.0, -1.0, 1e300][(rand() * 4.0) as usize],
+                    _ => lo - 1.0 + (hi - lo + 2.0).min(1e6) * rand(),
+                };
+                let len = [0.0, (hi - lo) / nb as f64, 3.0 * (hi - lo).min(1e6)][(rand() * 3.0) as usize] * rand();
+                // Some reversed (z1 < z0), as a negative depth scale would give.
+                (z0, if round % 5 == 4 { z0 - len } else { z0 + len })
+            });
+            assert!(nb < 3 || (kinds[1] > 0 && kinds[2] > 0), "{nb} buckets: {kinds:?}");
         }
     }
 }

@@ -195,7 +195,13 @@ impl<const P: usize> GridLanes<P> {
         let mut out =
             Split { b0: [0.0; N], b1: [0.0; N], part0: [[0.0; N]; 3], part1: [[0.0; N]; 3], depths: [[0.0; N]; 3] };
         for l in 0..N {
-            let bucket = |z: f64| ((z - self.lo[l]) * self.per_depth[l]).clamp(0.0, top).floor();
+            // Clamped by plain comparisons, which make a NaN 0 (as `deep::avx512`'s max_pd
+            // does; `clamp` would keep it and `floor` with it).
+            let bucket = |z: f64| {
+                let t = (z - self.lo[l]) * self.per_depth[l];
+                let t = if t > 0.0 { t } else { 0.0 };
+                (if t > top { top } else { t }).floor()
+            };
             let (b0, b1) = (bucket(z0[l]), bucket(z1[l]));
             // The edge after b0, clamped to the stretch: the floor above and this product can
             // disagree by a rounding, and an edge outside [z0, z1] would give b0 a negative
@@ -312,7 +318,7 @@ impl<'a> Buckets<'a> {
     fn add_across(&mut self, s: &Stretch, b0: usize, b1: usize) {
         let Grid { lo, width, .. } = self.grid;
         // One division a stretch, not one a bucket (b1 > b0 + 1: the stretch has depth).
-        let per_len = 1.0 / (s.z1 - s.z0);
+        let per_len = 1.0 / (s.z1 - s.z0).max(f64::MIN_POSITIVE);
         let edge = |b: usize| lo + b as f64 * width;
         let add = |cell: &mut Bucket, light: [f64; 3], from: f64, to: f64| {
             cell.light = std::array::from_fn(|c| cell.light[c] + light[c]);
@@ -337,8 +343,9 @@ impl<'a> Buckets<'a> {
 
     /// At most `max_samples` (≥ 1) samples: the buckets with light merged at the light's
     /// quantiles, into `out` (cleared first). Straight from the buckets, two passes (the
-    /// total, then the bins); buckets never overlap but at a shared edge, so no interval
-    /// needs merging first as [`elementary`]'s do.
+    /// total, then the bins): buckets overlap at most at a shared edge, so they need no
+    /// merging first as [`elementary`]'s intervals do (two buckets whose light has no depth,
+    /// at one f32 depth on each side of an edge, stay two intervals: valid samples either way).
     pub fn samples(&self, max_samples: usize, out: &mut Vec<Sample>) {
         out.clear();
         let interval = |b: &Bucket| Interval { z0: f64::from(b.begin), z1: f64::from(b.end), rgb: b.light };
