@@ -317,7 +317,8 @@ fn deep_part(args: &BenchArgs) -> Result<()> {
         ("production frame (physical)", production("physical", 1920 / stride, 1080 / stride), &[8, 16]),
         ("default scene (960×540)", Vec::new(), &[0, 8, 16]),
     ];
-    let median = |v: &mut Vec<f64>| {
+    let median = |v: &[f64]| {
+        let mut v = v.to_vec();
         v.sort_by(f64::total_cmp);
         v[v.len() / 2]
     };
@@ -363,18 +364,17 @@ fn deep_part(args: &BenchArgs) -> Result<()> {
                 last.push((stats, peak_memory_mb().unwrap_or(0.0)));
             }
         }
-        let flats = times[0].0.clone();
-        let (flat, write) = (median(&mut times[0].0.clone()), median(&mut times[0].1.clone()));
+        let flats = &times[0].0;
+        let (flat, write) = (median(flats), median(&times[0].1));
         println!(
             "flat         {flat:>6.2} s  1.00  {write:>12.2} s  {:>7.2} s  -             -        -                         {flat_mb:.0} MB",
             flat + write
         );
         for (k, &max) in maxima.iter().enumerate() {
             let (renders, writes) = &times[k + 1];
-            let mut ratios: Vec<f64> = renders.iter().zip(&flats).map(|(d, f)| d / f).collect();
+            let ratios: Vec<f64> = renders.iter().zip(flats).map(|(d, f)| d / f).collect();
             let rounds: Vec<String> = ratios.iter().map(|r| format!("{r:.2}")).collect();
-            let (render, write, ratio) =
-                (median(&mut renders.clone()), median(&mut writes.clone()), median(&mut ratios));
+            let (render, write, ratio) = (median(renders), median(writes), median(&ratios));
             let (stats, mb) = &last[k];
             println!(
                 "{max:>11}  {render:>6.2} s  {ratio:.2}  {write:>12.2} s  {:>7.2} s  {:>8.1} MB  {:>10}  {} / {:.2} / {}  {:>22.0} MB{}",

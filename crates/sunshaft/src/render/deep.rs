@@ -301,12 +301,14 @@ impl super::Pieces for Gather<'_> {
         if let Some(isa) = self.avx512 {
             // Eight lanes (the AVX-512 kernel's) at once; those over more than two buckets
             // after, one by one.
-            let eight = |a: &[f64; N]| <[f64; 8]>::try_from(&a[..]).ok();
+            fn eight<const N: usize>(a: &[f64; N]) -> Option<&[f64; 8]> {
+                a[..].try_into().ok()
+            }
             if let (Some(a), Some(b), [Some(r), Some(g), Some(bl)]) =
                 (eight(&z0), eight(&z1), rgb.each_ref().map(eight))
             {
                 let mut bits =
-                    deep::avx512::put8(isa, &self.lanes, self.nb, self.buckets, &a, &b, [&r, &g, &bl], valued as u8);
+                    deep::avx512::put8(isa, &self.lanes, self.nb, self.buckets, a, b, [r, g, bl], valued as u8);
                 while bits != 0 {
                     let lane = bits.trailing_zeros() as usize;
                     bits &= bits - 1;
