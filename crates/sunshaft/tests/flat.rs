@@ -116,3 +116,67 @@ fn flat_surface_matches_the_closed_form() {
     }
     eprintln!("worst relative error {worst:.2e}");
 }
+
+/// The same closed form through the packet kernel at every width this CPU has (the rays of
+/// each case in one packet), the f32 lanes (`avx2f32`) included: 10⁻⁴ on every path. Rays
+/// parallel to a beam's side (here w = ±t and straight down, with the sun at azimuth 0)
+/// make an edge function constant, b = c = 0: the kernel took its sign from the sign of
+/// b's zero and lost the light (relative error 1) until it read it off a.
+#[test]
+fn flat_surface_matches_the_closed_form_on_every_ray_path() {
+    use sunshaft::simd::Path;
+    let mesh = flat_mesh(400.0, 6);
+    if !Path::available().iter().any(|p| p.coarse()) {
+        common::skipped("no AVX2 on this CPU: the f32 lanes are not checked against the closed form");
+    }
+    for path in Path::available() {
+        let mut worst: f64 = 0.0;
+        for model in ["physical", "thesis"] {
+            for (elev, azim) in [(60.0, 0.0), (35.0, 40.0), (85.0, -120.0)] {
+                for near in [0.0, 1.5] {
+                    let d = desc(&[
+                        &format!("water.model={model}"),
+                        &format!("sun.elevation_deg={elev}"),
+                        &format!("sun.azimuth_deg={azim}"),
+                        &format!("camera.near={near}"),
+                        &format!("water.floor_depth={FLOOR}"),
+                        "camera.position=[3.0, -7.0, -2.0]",
+                        "camera.look_at=[3.0, -9.0, -2.5]",
+                        "water.sigma_a=[0.3, 0.08, 0.04]",
+                        "water.sigma_s=[0.05, 0.06, 0.07]",
+                        "water.phase_g=0.6",
+                        "water.attenuation=[0.0758, 0.02197, 0.0025]",
+                    ]);
+                    let sc = scene(d, &mesh);
+                    assert!(sunshaft::render::ray_path(&sc).is_some(), "the kernel applies");
+                    let t = refract(sc.desc.sun.direction, DVec3::Y, 1.0 / 1.33).unwrap();
+                    let dirs = [
+                        -t,
+                        (-t + DVec3::new(0.01, 0.0, 0.0)).normalize(),
+                        DVec3::new(0.3, 0.5, -1.0).normalize(),
+                        DVec3::new(-0.7, 0.1, 0.2).normalize(),
+                        DVec3::new(0.2, -0.6, 0.4).normalize(),
+                        DVec3::new(0.0, -1.0, 0.0),
+                        t,
+                        DVec3::new(0.25, 0.45, -1.0).normalize(),
+                    ];
+                    let mut tracer = Tracer::default();
+                    for chunk in dirs.chunks(path.lanes()) {
+                        let rays: Vec<_> = chunk.iter().map(|&w| sc.ray(w)).collect();
+                        let (got, _) = tracer.trace_packet_sums(&sc, &rays, path);
+                        for (k, &w) in chunk.iter().enumerate() {
+                            let e = rel(got[k], closed_form(&sc, w));
+                            worst = worst.max(e);
+                            assert!(
+                                e < 1e-4,
+                                "{} {model} sun ({elev}, {azim}) near {near} w {w}: {e:.2e}",
+                                path.name()
+                            );
+                        }
+                    }
+                }
+            }
+        }
+        eprintln!("{}: worst relative error {worst:.2e}", path.name());
+    }
+}

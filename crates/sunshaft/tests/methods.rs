@@ -200,7 +200,8 @@ fn packets_agree_with_one_ray_at_a_time() {
         // Per width, each pixel's stretches in the kernel's order (for the bitwise comparison).
         type Stretches = std::collections::BTreeMap<(usize, usize), Vec<(u32, Contribution)>>;
         let mut by_width: Vec<Stretches> = Vec::new();
-        for path in Path::available() {
+        // The coarse (f32) lanes agree to their rounding: `f32_lanes_agree_to_their_rounding`.
+        for path in Path::available().into_iter().filter(|p| !p.coarse()) {
             let width = path.lanes();
             let mut seen = std::collections::BTreeMap::new();
             let mut tracer = sunshaft::render::Tracer::default();
@@ -383,4 +384,77 @@ fn cutting_beams_below_a_camera_that_looks_up_changes_nothing() {
         eprintln!("{model}: cut vs uncut: {abs:.1e} of peak, {rel:.1e} relative");
         assert!(rel < 1e-6 && abs < 1e-6, "{model}: {abs} {rel}");
     }
+}
+
+/// The f32 lanes (`SUNSHAFT_SIMD=avx2f32`, `simd::avx2f32`) against the f64 paths: each
+/// pixel's light within 2·10⁻³ of its own (or of a thousandth of the image's peak), the
+/// image's total within 10⁻⁵, most beam tests settled by the kernel. On the wavy scene in
+/// both models against the general path, ray by ray; and on rows of the production frame
+/// (bench/frame-131k.toml at 320×180) that hold chords through beams near their focus,
+/// 10⁻⁶ long in s, against the f64 kernel: without the coarse lanes' guards (the roots'
+/// spreads, G from the beam's own cross product) those pixels were 1.5–6.6 % off.
+#[test]
+fn f32_lanes_agree_to_their_rounding() {
+    use sunshaft::simd::Path;
+    let Some(f32_path) = Path::available().into_iter().find(|p| p.coarse()) else {
+        common::skipped("no AVX2 on this CPU: the f32 lanes are not compared here");
+        return;
+    };
+    let f64_path = *Path::available().iter().rfind(|p| !p.coarse()).expect("the scalar path");
+    // Per pixel (i, j), the f32 lanes' light and the reference's, in packets of 4×2 pixels.
+    let compare =
+        |scene: &Scene,
+         rows: &[usize],
+         reference: &dyn Fn(&mut sunshaft::render::Tracer, &[sunshaft::base::Ray]) -> Vec<sunshaft::scene::Rgb>,
+         what: &str| {
+            let mut tracer = sunshaft::render::Tracer::default();
+            let (mut pixels, mut tests, mut handed) = (Vec::new(), 0, 0);
+            for &j in rows {
+                for i in (0..scene.camera.width).step_by(4) {
+                    let block = [(0, 0), (1, 0), (0, 1), (1, 1), (2, 0), (3, 0), (2, 1), (3, 1)];
+                    let at: Vec<_> = block.iter().map(|(a, b)| (i + a, j + b)).collect();
+                    let rays: Vec<_> =
+                        at.iter().map(|&(a, b)| scene.ray(scene.camera.direction(a, b, 0.5, 0.5))).collect();
+                    let (got, stats) = tracer.trace_packet_sums(scene, &rays, f32_path);
+                    let want = reference(&mut tracer, &rays);
+                    for k in 0..8 {
+                        pixels.push((at[k], got[k], want[k]));
+                        tests += stats[k].beam_tests;
+                        handed += stats[k].handed_over;
+                    }
+                }
+            }
+            let peak = pixels.iter().map(|p| p.2.max_element()).fold(0.0, f64::max);
+            let (mut worst, mut sum_got, mut sum_want) = (0f64, 0.0, 0.0);
+            for &(at, got, want) in &pixels {
+                let e = ((got - want).abs() / want.abs().max(sunshaft::scene::Rgb::splat(1e-3 * peak))).max_element();
+                assert!(e <= 2e-3, "{what}: pixel {at:?}: f32 lanes {got} against {want} ({e:.1e})");
+                worst = worst.max(e);
+                sum_got += got.element_sum();
+                sum_want += want.element_sum();
+            }
+            let total = (sum_got / sum_want - 1.0).abs();
+            assert!(total <= 1e-5, "{what}: the image's total is off by {total:.1e}");
+            assert!(handed * 20 < tests, "{what}: {handed} of {tests} beam tests handed over");
+            eprintln!(
+                "{what}: {} pixels within {worst:.1e}, total within {total:.1e}, {handed} of {tests} tests handed over",
+                pixels.len()
+            );
+        };
+    for model in ["physical", "thesis"] {
+        let m = format!("water.model={model}");
+        let scene = wavy_scene(&["camera.width=48", "camera.height=28", &m]);
+        let rows: Vec<usize> = (0..28).step_by(2).collect();
+        let alone = |tracer: &mut sunshaft::render::Tracer, rays: &[sunshaft::base::Ray]| {
+            rays.iter().map(|r| tracer.radiance(&scene, r)).collect()
+        };
+        compare(&scene, &rows, &alone, &format!("wavy scene, {model}"));
+    }
+    let o: Vec<String> = ["camera.width=320", "camera.height=180"].iter().map(|s| s.to_string()).collect();
+    let bench = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../bench/frame-131k.toml");
+    let scene = Scene::load(sunshaft::scene::file::load_scene(&bench, &o).expect("the bench scene")).expect("prepares");
+    let packets = |tracer: &mut sunshaft::render::Tracer, rays: &[sunshaft::base::Ray]| {
+        tracer.trace_packet_sums(&scene, rays, f64_path).0.to_vec()
+    };
+    compare(&scene, &[62, 92, 104], &packets, "production frame, rows 62–63, 92–93, 104–105");
 }

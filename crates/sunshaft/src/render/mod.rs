@@ -240,6 +240,8 @@ impl Tracer {
             #[cfg(target_arch = "x86_64")]
             Path::Avx2x2(isa) => self.trace_packets(isa, scene, &rays[..n], pieces),
             #[cfg(target_arch = "x86_64")]
+            Path::Avx2f32(isa) => self.trace_packets(isa, scene, &rays[..n], pieces),
+            #[cfg(target_arch = "x86_64")]
             Path::Avx512(isa) => self.trace_packets(isa, scene, &rays[..n], pieces),
         }
     }
@@ -565,6 +567,7 @@ pub fn simd_path() -> &'static str {
         "avx512" => "AVX-512F, eight rays per packet (detected at run time)",
         "avx2x2" => "AVX2, eight rays per packet in pairs of registers (detected at run time)",
         "avx2" => "AVX2, four rays per packet (SUNSHAFT_SIMD=avx2)",
+        "avx2f32" => "AVX2, eight rays per packet in f32 lanes (SUNSHAFT_SIMD=avx2f32)",
         _ => "scalar, one ray per packet (no AVX2 detected, or SUNSHAFT_SIMD=scalar)",
     }
 }

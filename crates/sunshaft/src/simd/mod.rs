@@ -8,6 +8,10 @@
 //!   [`Avx2x2`] (N = 8, pairs of AVX2 registers: [`twice`]) and [`Avx512`] (N = 8,
 //!   AVX-512F and FMA). [`path`] finds the widest this CPU has, capped by
 //!   `SUNSHAFT_SIMD=scalar|avx2|avx2x2|avx512` in the environment.
+//! - [`Avx2f32`] (N = 8, one AVX2 register of f32 lanes: [`avx2f32`]) holds the kernel's
+//!   values in f32, twice the lanes a register of the f64 widths; never chosen by itself,
+//!   only by `SUNSHAFT_SIMD=avx2f32` (its images agree with the others' to f32 rounding,
+//!   not bit for bit).
 //!
 //! Written by hand because the SIMD crates pick their instructions when they are compiled
 //! (`wide` follows the crate's `target-feature` flags, `std::simd` is not stable), while the
@@ -29,6 +33,8 @@
 #[cfg(target_arch = "x86_64")]
 pub mod avx2;
 #[cfg(target_arch = "x86_64")]
+pub mod avx2f32;
+#[cfg(target_arch = "x86_64")]
 pub mod avx512;
 pub mod scalar;
 #[cfg(test)]
@@ -41,7 +47,7 @@ pub use scalar::Scalar;
 #[cfg(target_arch = "x86_64")]
 pub use twice::Avx2x2;
 #[cfg(target_arch = "x86_64")]
-pub use {avx2::Avx2, avx512::Avx512};
+pub use {avx2::Avx2, avx2f32::Avx2f32, avx512::Avx512};
 
 /// N f64 lanes.
 pub trait Lanes<const N: usize>:
@@ -73,6 +79,19 @@ pub trait Lanes<const N: usize>:
     fn eq(self, o: Self) -> Self::Mask;
     /// Neither NaN nor infinite.
     fn is_finite(self) -> Self::Mask;
+    /// The kernel's bound on Newton's last step, relative to the chord, for a crossing of a
+    /// range end to count as found (`render::packet::chord::crossing`): 10⁻¹⁰ in f64 lanes.
+    const NEWTON_TOL: f64 = 1e-10;
+    /// The margin, relative to the polynomial's size, by which the fold-band test must clear
+    /// its rounding (`poly::surely_monotone`): 10⁻¹³ in f64 lanes.
+    const MONOTONE_TOL: f64 = 1e-13;
+    /// Whether the lanes round too coarsely for the kernel's f64 tolerances (f32 lanes): then
+    /// the kernel bounds how far rounding may move each edge root and hands over every lane
+    /// where that could change what it finds (a cut that may be on the other side of an end
+    /// or of another cut, a discriminant that may have the other sign). In f64 lanes the
+    /// roots' rounding is far below the sliver tolerance, 10⁻⁶(1 + s_max), and none of this
+    /// is done.
+    const COARSE: bool = false;
 }
 
 /// Lane masks: each lane set or clear.
@@ -360,6 +379,9 @@ pub enum Path {
     /// Four rays, AVX2 and FMA.
     #[cfg(target_arch = "x86_64")]
     Avx2(Avx2),
+    /// Eight rays, AVX2 and FMA, the kernel in f32 lanes ([`avx2f32`]).
+    #[cfg(target_arch = "x86_64")]
+    Avx2f32(Avx2f32),
     /// Eight rays, AVX2 and FMA: pairs of four-lane registers ([`twice`]).
     #[cfg(target_arch = "x86_64")]
     Avx2x2(Avx2x2),
@@ -376,9 +398,22 @@ impl Path {
             #[cfg(target_arch = "x86_64")]
             Path::Avx2(_) => 4,
             #[cfg(target_arch = "x86_64")]
+            Path::Avx2f32(_) => 8,
+            #[cfg(target_arch = "x86_64")]
             Path::Avx2x2(_) => 8,
             #[cfg(target_arch = "x86_64")]
             Path::Avx512(_) => 8,
+        }
+    }
+
+    /// Whether the kernel's lanes are coarse (f32: [`Lanes::COARSE`]): its stretches then
+    /// agree with the general path to f32 rounding, not to 10⁻⁹, and with no other width
+    /// bit for bit.
+    pub fn coarse(self) -> bool {
+        match self {
+            #[cfg(target_arch = "x86_64")]
+            Path::Avx2f32(_) => true,
+            _ => false,
         }
     }
 
@@ -388,6 +423,8 @@ impl Path {
             Path::Scalar(_) => "scalar",
             #[cfg(target_arch = "x86_64")]
             Path::Avx2(_) => "avx2",
+            #[cfg(target_arch = "x86_64")]
+            Path::Avx2f32(_) => "avx2f32",
             #[cfg(target_arch = "x86_64")]
             Path::Avx2x2(_) => "avx2x2",
             #[cfg(target_arch = "x86_64")]
@@ -401,6 +438,7 @@ impl Path {
         match self {
             Path::Scalar(_) => None,
             Path::Avx2(t) => Some(t),
+            Path::Avx2f32(t) => Some(t.0),
             Path::Avx2x2(t) => Some(t.0),
             Path::Avx512(t) => Some(t.avx2()),
         }
@@ -412,6 +450,7 @@ impl Path {
         #[cfg(target_arch = "x86_64")]
         {
             v.extend(Avx2::detect().map(Path::Avx2));
+            v.extend(Avx2::detect().map(|t| Path::Avx2f32(Avx2f32(t))));
             v.extend(Avx2::detect().map(|t| Path::Avx2x2(twice::Twice(t, t))));
             v.extend(Avx512::detect().map(Path::Avx512));
         }
@@ -445,10 +484,10 @@ fn choose(want: &str, available: &[Path]) -> (Path, Option<String>) {
     if let Some(p) = available.iter().find(|p| p.name() == want) {
         return (*p, None);
     }
-    let why = if ["scalar", "avx2", "avx2x2", "avx512"].contains(&want) {
+    let why = if ["scalar", "avx2", "avx2f32", "avx2x2", "avx512"].contains(&want) {
         format!("SUNSHAFT_SIMD={want}: this CPU lacks its instructions; using {}", widest.name())
     } else {
-        format!("SUNSHAFT_SIMD={want} is not one of scalar, avx2, avx2x2, avx512; using {}", widest.name())
+        format!("SUNSHAFT_SIMD={want} is not one of scalar, avx2, avx2f32, avx2x2, avx512; using {}", widest.name())
     };
     (widest, Some(why))
 }

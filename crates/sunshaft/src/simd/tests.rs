@@ -12,7 +12,7 @@ pub(crate) fn skipped(what: &str) {
 /// Runs `check` on every width, saying which this CPU lacks.
 fn on_every_width(check: &dyn Fn(Path)) {
     let have = Path::available();
-    for name in ["scalar", "avx2", "avx2x2", "avx512"] {
+    for name in ["scalar", "avx2", "avx2f32", "avx2x2", "avx512"] {
         match have.iter().find(|p| p.name() == name) {
             Some(&p) => check(p),
             None => skipped(&format!("no {name} on this CPU: its lanes are not tested here")),
@@ -26,6 +26,8 @@ fn lanes_match_scalar_operations() {
         Path::Scalar(t) => check(t),
         #[cfg(target_arch = "x86_64")]
         Path::Avx2(t) => check(t),
+        #[cfg(target_arch = "x86_64")]
+        Path::Avx2f32(t) => check(t),
         #[cfg(target_arch = "x86_64")]
         Path::Avx2x2(t) => check(t),
         #[cfg(target_arch = "x86_64")]
@@ -41,9 +43,18 @@ fn min_x86(a: f64, b: f64) -> f64 {
     if a < b { a } else { b }
 }
 
+/// The lanes' operations against the plain ones at the lanes' precision: f64, or f32 for
+/// the coarse lanes ([`Lanes::COARSE`], whose inputs are rounded to f32 first; their sums,
+/// products, quotients and square roots are then the f64 results rounded once more, which
+/// for f32 operands is the correctly rounded f32 result, 53 ≥ 2·24 + 2).
 fn check<const N: usize, I: Isa<N>>(isa: I) {
-    let xs = [1.5, -0.0, 0.0, -2.25, f64::NAN, f64::INFINITY, 3e-300, -7.0];
-    let lanes = |k: usize| std::array::from_fn::<f64, N, _>(|i| xs[(k + i) % xs.len()]);
+    let coarse = <I::F as Lanes<N>>::COARSE;
+    let q = |x: f64| if coarse { f64::from(x as f32) } else { x };
+    let fused = |x: f64, y: f64, z: f64| {
+        if coarse { f64::from((x as f32).mul_add(y as f32, z as f32)) } else { x.mul_add(y, z) }
+    };
+    let xs = [1.5, -0.0, 0.0, -2.25, f64::NAN, f64::INFINITY, 3e-300, -7.0, 0.1];
+    let lanes = |k: usize| std::array::from_fn::<f64, N, _>(|i| q(xs[(k + i) % xs.len()]));
     let all = (1u32 << N) - 1;
     for i in 0..xs.len() {
         let (a, b, c) = (lanes(i), lanes(i + 3), lanes(i + 5));
@@ -51,7 +62,7 @@ fn check<const N: usize, I: Isa<N>>(isa: I) {
         let same = |v: I::F, want: &dyn Fn(usize) -> f64, what: &str| {
             let v = v.to_array();
             for k in 0..N {
-                assert_eq!(v[k].to_bits(), want(k).to_bits(), "{what}({}, {}) lane {k} of {N}", a[k], b[k]);
+                assert_eq!(v[k].to_bits(), q(want(k)).to_bits(), "{what}({}, {}) lane {k} of {N}", a[k], b[k]);
             }
         };
         same(fa + fb, &|k| a[k] + b[k], "add");
@@ -61,8 +72,8 @@ fn check<const N: usize, I: Isa<N>>(isa: I) {
         same(-fa, &|k| -a[k], "neg");
         same(fa.abs(), &|k| a[k].abs(), "abs");
         same(fa.copysign(fb), &|k| a[k].copysign(b[k]), "copysign");
-        same(fa.fma(fb, fc), &|k| a[k].mul_add(b[k], c[k]), "fma");
-        same(isa.splat(0.1).fma(fa, isa.splat(1.0 / 3.0)), &|k| 0.1f64.mul_add(a[k], 1.0 / 3.0), "fma");
+        same(fa.fma(fb, fc), &|k| fused(a[k], b[k], c[k]), "fma");
+        same(isa.splat(0.1).fma(fa, isa.splat(1.0 / 3.0)), &|k| fused(q(0.1), a[k], q(1.0 / 3.0)), "fma");
         same(fa.max(fb), &|k| max_x86(a[k], b[k]), "max");
         same(fa.min(fb), &|k| min_x86(a[k], b[k]), "min");
         same(fa.sqrt(), &|k| a[k].sqrt(), "sqrt");

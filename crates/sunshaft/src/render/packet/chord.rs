@@ -34,7 +34,7 @@ pub(super) fn crossing<const N: usize, I: Isa<N>>(
         step = cubic(&k, x) / quad(&kd, x);
         x = (x - step).max(sa).min(sb);
     }
-    (x, step.abs().le(v!(1e-10) * (sb - sa)))
+    (x, step.abs().le(v!(I::F::NEWTON_TOL) * (sb - sa)))
 }
 
 /// The thesis model on each lane's piece [s0, s1] (r from r0 to r1): `thesis_piece` and
@@ -138,5 +138,5 @@ pub(super) fn surely_monotone<const N: usize, I: Isa<N>>(
     let x = lo.abs().max(hi.abs());
     let size = t[4].abs().fma(x, t[3].abs()).fma(x, t[2].abs()).fma(x, t[1].abs()).fma(x, t[0].abs());
     let bound = d[4].abs().fma(w, d[3].abs()).fma(w, d[2].abs()).fma(w, d[1].abs()) * w;
-    d[0].abs().gt(bound + v!(1e-13) * size)
+    d[0].abs().gt(bound + v!(I::F::MONOTONE_TOL) * size)
 }

@@ -44,7 +44,7 @@ use crate::integrate::Medium;
 use crate::integrate::SIMPSON_ACCEPT;
 use crate::integrate::sweep::PhaseConsts;
 #[cfg(target_arch = "x86_64")]
-use crate::simd::{Avx2, Avx2x2, Avx512};
+use crate::simd::{Avx2, Avx2f32, Avx2x2, Avx512};
 use crate::simd::{Isa, Lanes, Mask, Narrow, Scalar};
 
 /// The mask type of width `I`.
@@ -106,6 +106,8 @@ pub struct Rays<const N: usize, I: Isa<N>> {
     w8: [I::H; 3],
     r_min: I::F,
     r_max: I::F,
+    /// |w|.
+    w_len: I::F,
     /// MIN_COS²·|w|² (the conditioning test's scale).
     scale: I::F,
 }
@@ -117,13 +119,14 @@ impl<const N: usize, I: Isa<N>> Rays<N, I> {
         // Plain arrays first: no lane operation in a closure (which would not be compiled
         // with the kernel's CPU features).
         let lanes = |f: &dyn Fn(&Ray) -> f64| std::array::from_fn(|k| f(&rays[k]));
-        let [x, y, z, r_min, r_max, scale] = [
+        let [x, y, z, r_min, r_max, scale, w_len] = [
             lanes(&|r| r.dir.x),
             lanes(&|r| r.dir.y),
             lanes(&|r| r.dir.z),
             lanes(&|r| r.r_min),
             lanes(&|r| r.r_max),
             lanes(&|r| MIN_COS * MIN_COS * r.dir.length_squared()),
+            lanes(&|r| r.dir.length()),
         ];
         let w = [isa.load(x), isa.load(y), isa.load(z)];
         Rays {
@@ -132,9 +135,16 @@ impl<const N: usize, I: Isa<N>> Rays<N, I> {
             r_min: isa.load(r_min),
             r_max: isa.load(r_max),
             scale: isa.load(scale),
+            w_len: isa.load(w_len),
         }
     }
 }
+
+/// The coarse lanes' ([`Lanes::COARSE`]) unit roundoff, 2⁻²⁴ (f32).
+const COARSE_ULP: f64 = 5.960_464_477_539_063e-8;
+/// The coarse lanes' bound on the relative error of an edge function's coefficient (a dot
+/// product of three f32 products with rounded factors) and of its evaluation: 16 roundoffs.
+const COARSE_GAMMA: f64 = 16.0 * COARSE_ULP;
 
 /// Cubic c0 + c1 x + c2 x² + c3 x³, in Horner's order.
 #[inline(always)]
@@ -171,13 +181,23 @@ pub fn beam<const N: usize, I: Isa<N>>(
     // Sweep::from_view: u_k and G.
     let [wx, wy, wz] = rays.w;
     let (mx, my, mz) = view.components();
+    // |M_km|₁ (for the coarse lanes' error bounds; unused, and so not computed, otherwise).
+    let m_l1: [f64; 9] = std::array::from_fn(|i| mx[i].abs() + my[i].abs() + mz[i].abs());
     macro_rules! f {
         ($i:expr) => {
             wz.fma(v!(mz[$i]), wy.fma(v!(my[$i]), wx * v!(mx[$i])))
         };
     }
     let u = [[f!(0), f!(1), f!(2)], [f!(3), f!(4), f!(5)], [f!(6), f!(7), f!(8)]];
-    let g = [(u[0][0] + u[1][0]) + u[2][0], (u[0][1] + u[1][1]) + u[2][1], (u[0][2] + u[1][2]) + u[2][2]];
+    let g = if I::F::COARSE {
+        // Coarse lanes: G = w·(e1 × e2)(s) from the beam's own cross product, not as the sum
+        // of the u_k, which are camera-relative and cancel (their sum is smaller by the
+        // beam's width over its distance, and by |cos|: f32 would keep few digits of it).
+        let c = beam.c();
+        each3!(|m| wz.fma(v!(c[m].z), wy.fma(v!(c[m].y), wx * v!(c[m].x))))
+    } else {
+        [(u[0][0] + u[1][0]) + u[2][0], (u[0][1] + u[1][1]) + u[2][1], (u[0][2] + u[1][2]) + u[2][2]]
+    };
     let h = view.h();
     // sweep::edges, lane by lane.
     let s_lo = isa.lanes_f32(s_range.0).max(zero);
@@ -190,6 +210,9 @@ pub fn beam<const N: usize, I: Isa<N>>(
     let (mut ra, mut rb) = ([nan; 3], [nan; 3]);
     // Which lanes have no root in range, and which two (ra, rb not NaN).
     let (mut none, mut two) = ([slow; 3], [slow; 3]);
+    // Coarse (f32) lanes: how far rounding may have moved each root (`spread`), from the
+    // error bounds of u_k's coefficients.
+    let (mut spread_a, mut spread_b) = ([nan; 3], [nan; 3]);
     for k in 0..3 {
         let [a, b, c] = u[k];
         let disc = (v!(-4.0) * c).fma(a, b * b);
@@ -207,7 +230,13 @@ pub fn beam<const N: usize, I: Isa<N>>(
         let p0 = if linear.bits() != 0 { linear.select(-a / b, x0) } else { x0 };
         let p1 = x1;
         let (below0, below1) = (p0.le(s_lo), p1.le(s_lo));
-        let by_roots = linear.pick(below0.same(b.gt(zero)), c.gt(zero).same(below0.same(below1)));
+        let mut line_sign = below0.same(b.gt(zero));
+        if linear.bits() != 0 {
+            // b = 0 too (u_k constant: a ray parallel to the beam's sides, as under flat
+            // water): −a/b is an infinity whose sign follows b's zero; u_k has a's sign.
+            line_sign = b.eq(zero).pick(a.gt(zero), line_sign);
+        }
+        let by_roots = linear.pick(line_sign, c.gt(zero).same(below0.same(below1)));
         // The sign at s_lo from where the roots lie (the scalar path reads it off u(s_lo)
         // where u cannot vanish in range). The two can differ only where a root lies
         // within rounding of s_lo: one just above it, the cut checks below hand over;
@@ -219,6 +248,24 @@ pub fn beam<const N: usize, I: Isa<N>>(
         (none[k], two[k]) = (!(in0 | in1), in0 & in1);
         ra[k] = two[k].select(p0.min(p1), in0.select(p0, in1.select(p1, nan)));
         rb[k] = two[k].select(p0.max(p1), nan);
+        if I::F::COARSE {
+            // u_k's coefficients are dot products of w with M_k's (docs/model.md §3), each
+            // off by at most γ|w||M_km|₁ after the f32 roundings; u_k(s) by e(s) = Σ_m that·|s|^m.
+            let [ea, eb, ec] = each3!(|m| rays.w_len * v!(COARSE_GAMMA * m_l1[3 * k + m]));
+            // The discriminant within its rounding of 0: the roots may be there or not.
+            let e_disc = v!(2.0) * b.abs() * eb + v!(4.0) * (a.abs() * ec + c.abs() * ea);
+            let e_disc = v!(COARSE_GAMMA).fma(b * b + v!(4.0) * (a * c).abs(), e_disc);
+            slow = slow | active & disc.abs().le(e_disc);
+            // A root moves by the error of u_k there over the slope, plus its own rounding.
+            macro_rules! spread {
+                ($p:expr) => {{
+                    let p = $p;
+                    let ap = p.abs();
+                    ec.fma(ap, eb).fma(ap, ea) / (v!(2.0) * c).fma(p, b).abs() + v!(4.0 * COARSE_ULP) * ap
+                }};
+            }
+            (spread_a[k], spread_b[k]) = (spread!(ra[k]), spread!(rb[k]));
+        }
     }
     // Cuts within the sliver tolerance of each other: where the sweep is ill-conditioned
     // between them, the scalar path hands the beam over; next to a range end, always.
@@ -246,14 +293,30 @@ pub fn beam<const N: usize, I: Isa<N>>(
     let roots = [ra[0], ra[1], ra[2], rb[0], rb[1], rb[2]];
     // rb is NaN in most lanes: the pairs with it only where some lane has two roots.
     let count = if (two[0] | two[1] | two[2]).bits() != 0 { 6 } else { 3 };
-    for i in 0..count {
-        let x = roots[i];
-        slow = slow | (x - s_lo).le(eps) | (s_hi - x).le(eps);
-        for &y in &roots[i + 1..count] {
-            let narrow = (x - y).abs().le(eps);
-            if narrow.bits() != 0 {
-                let m = v!(0.5) * (x + y);
-                slow = slow | narrow & ill!(m, quad(&g, m));
+    if I::F::COARSE {
+        // Coarse lanes: a cut within its spread (or the sliver tolerance) of an end or of
+        // another cut hands the lane over, conditioned or not (a chord through a beam near
+        // its focus can be 10⁻⁶ long in s, a few f32 ulps, and carry a tenth of a pixel).
+        let spreads = [spread_a[0], spread_a[1], spread_a[2], spread_b[0], spread_b[1], spread_b[2]];
+        // NaN spreads (no root) give eps (`max` takes its operand).
+        let tol: [I::F; 6] = std::array::from_fn(|i| spreads[i].max(eps));
+        for i in 0..count {
+            let x = roots[i];
+            slow = slow | (x - s_lo).le(tol[i]) | (s_hi - x).le(tol[i]);
+            for j in i + 1..count {
+                slow = slow | (x - roots[j]).abs().le(tol[i] + tol[j]);
+            }
+        }
+    } else {
+        for i in 0..count {
+            let x = roots[i];
+            slow = slow | (x - s_lo).le(eps) | (s_hi - x).le(eps);
+            for &y in &roots[i + 1..count] {
+                let narrow = (x - y).abs().le(eps);
+                if narrow.bits() != 0 {
+                    let m = v!(0.5) * (x + y);
+                    slow = slow | narrow & ill!(m, quad(&g, m));
+                }
             }
         }
     }
@@ -369,6 +432,25 @@ pub fn beam<const N: usize, I: Isa<N>>(
         nodes = [sa, mid, sb];
         inv = each3!(|i| v!(1.0) / quad(&g, nodes[i]));
         r = each3!(|i| r_at!(nodes[i], inv[i]));
+    }
+    if I::F::COARSE && !physical {
+        // Coarse lanes, thesis model (whose value is proportional to the chord's length in r,
+        // r1 − r0): r = −H/G is off by about u(Σ|h_i||s|^i + |r||w|Σ|c_i|s^i)/|G| at each end
+        // (u = 2⁻²⁴; the worst case is some 16 times that), which near a focus, where H and
+        // G are sums that cancel, can be the chord itself. Such a lane goes to the f64 path
+        // where that is 10⁻³ of the chord (BENCHMARKS.md: the production view's pixels then
+        // within 2·10⁻⁴, a sixth of the thesis model's beam tests handed over; at 16u, half).
+        let ha = h.map(|x| v!(COARSE_ULP * x.abs()));
+        macro_rules! r_err {
+            ($s:expr, $r:expr, $inv:expr) => {{
+                let s = $s.abs();
+                let hs = ha[3].fma(s, ha[2]).fma(s, ha[1]).fma(s, ha[0]);
+                let bound = v!(COARSE_ULP * n2).fma(s, v!(COARSE_ULP * n1)).fma(s, v!(COARSE_ULP * n0));
+                ($r.abs() * rays.w_len).fma(bound, hs) * $inv.abs()
+            }};
+        }
+        let err = r_err!(sa, r0, inv[0]) + r_err!(sb, r1, inv[2]);
+        slow = slow | inside & err.gt(v!(1e-3) * (r1 - r0).abs());
     }
     let piece = active & inside & overlaps & !slow & sa.lt(sb);
     let mut value = [[0.0; N]; 3];
@@ -536,5 +618,7 @@ macro_rules! compiled_for {
 compiled_for!(Avx2, 4, "avx2,fma");
 #[cfg(target_arch = "x86_64")]
 compiled_for!(Avx2x2, 8, "avx2,fma");
+#[cfg(target_arch = "x86_64")]
+compiled_for!(Avx2f32, 8, "avx2,fma");
 #[cfg(target_arch = "x86_64")]
 compiled_for!(Avx512, 8, "avx512f,fma");
