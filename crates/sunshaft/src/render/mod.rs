@@ -189,7 +189,7 @@ impl Tracer {
     /// ([`packet::beam`], lane = ray); the lanes it leaves to the scalar path go through
     /// [`trace_beam`]. Stretches and values are those of [`Tracer::trace`] to rounding (the
     /// kernel fuses multiply-adds and keeps its values' last steps in f32), in another order;
-    /// every width gives the same bits.
+    /// every f64 width gives the same bits (the f32 lanes, `avx2f32`, agree to f32 rounding).
     #[inline(always)]
     pub fn trace_packet(
         &mut self,

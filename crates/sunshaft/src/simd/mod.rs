@@ -459,7 +459,8 @@ impl Path {
 }
 
 /// The path for this run: the widest this CPU has, at most the one named by
-/// `SUNSHAFT_SIMD` (`scalar`, `avx2`, `avx2x2` or `avx512`; `none` is `scalar`), found once. A name
+/// `SUNSHAFT_SIMD` (`scalar`, `avx2`, `avx2x2` or `avx512`; `none` is `scalar`; `avx2f32`, the
+/// f32 lanes, only when named), found once. A name
 /// this CPU lacks, or one not in the list, gets a warning on stderr and the widest path.
 pub fn path() -> Path {
     static PATH: std::sync::OnceLock<Path> = std::sync::OnceLock::new();

@@ -30,8 +30,10 @@
 //! values' last steps in f32 lanes (the physical model's path, exponentials and Simpson's
 //! rule, the thesis model's series: the general path has the weight and the exponentials in
 //! f32 too), so it agrees with the general path to rounding: stretches to 10⁻⁹, values
-//! within 4·10⁻⁶; and since every width does the same operations, all widths give the same
-//! bits (test `packets_agree_with_one_ray_at_a_time` in tests/methods.rs).
+//! within 4·10⁻⁶; and since every width does the same operations, all f64 widths give the
+//! same bits (test `packets_agree_with_one_ray_at_a_time` in tests/methods.rs). The f32 lanes
+//! (`simd::avx2f32`, [`Lanes::COARSE`](crate::simd::Lanes::COARSE)) agree to f32 rounding
+//! instead, with extra hand-overs where that rounding could mislead (docs/model.md §7).
 //!
 //! The helpers inside the kernel are local macros, not closures: a closure is compiled
 //! without the target features of the function it sits in when that function is generic,
@@ -213,6 +215,8 @@ pub fn beam<const N: usize, I: Isa<N>>(
     // Coarse (f32) lanes: how far rounding may have moved each root (`spread`), from the
     // error bounds of u_k's coefficients.
     let (mut spread_a, mut spread_b) = ([nan; 3], [nan; 3]);
+    // The sliver tolerance (see the cuts below).
+    let eps = v!(1e-6 * (1.0 + beam.s_max()));
     for k in 0..3 {
         let [a, b, c] = u[k];
         let disc = (v!(-4.0) * c).fma(a, b * b);
@@ -233,8 +237,9 @@ pub fn beam<const N: usize, I: Isa<N>>(
         let mut line_sign = below0.same(b.gt(zero));
         if linear.bits() != 0 {
             // b = 0 too (u_k constant: a ray parallel to the beam's sides, as under flat
-            // water): −a/b is an infinity whose sign follows b's zero; u_k has a's sign.
-            line_sign = b.eq(zero).pick(a.gt(zero), line_sign);
+            // water): −a/b is an infinity whose sign follows b's zero; u_k has a's sign
+            // (u_k ≡ 0 counts as positive, as in the general path).
+            line_sign = b.eq(zero).pick(!a.lt(zero), line_sign);
         }
         let by_roots = linear.pick(line_sign, c.gt(zero).same(below0.same(below1)));
         // The sign at s_lo from where the roots lie (the scalar path reads it off u(s_lo)
@@ -264,12 +269,22 @@ pub fn beam<const N: usize, I: Isa<N>>(
                     ec.fma(ap, eb).fma(ap, ea) / (v!(2.0) * c).fma(p, b).abs() + v!(4.0 * COARSE_ULP) * ap
                 }};
             }
-            (spread_a[k], spread_b[k]) = (spread!(ra[k]), spread!(rb[k]));
+            let (sp0, sp1) = (spread!(p0), spread!(p1));
+            // A root within its spread of an end, inside the range or out of it, may be on
+            // the other side; a root without a spread (0/0) is not trusted either.
+            for (p, sp) in [(p0, sp0), (p1, sp1)] {
+                let tol = sp.max(eps);
+                let near_end = (p - s_lo).abs().le(tol) | (p - s_hi).abs().le(tol);
+                slow = slow | active & (near_end | p.eq(p) & !sp.eq(sp));
+            }
+            // The spreads of ra and rb, picked as they were.
+            let first = p0.lt(p1);
+            spread_a[k] = two[k].select(first.select(sp0, sp1), in0.select(sp0, in1.select(sp1, nan)));
+            spread_b[k] = two[k].select(first.select(sp1, sp0), nan);
         }
     }
     // Cuts within the sliver tolerance of each other: where the sweep is ill-conditioned
     // between them, the scalar path hands the beam over; next to a range end, always.
-    let eps = v!(1e-6 * (1.0 + beam.s_max()));
     let [n0, n1, n2] = beam.c_len();
     // Conditioning::ill at s, with G(s) = gs. (The kernel's helpers are macros, not
     // closures: a closure is compiled without the kernel's CPU features.)
@@ -294,15 +309,14 @@ pub fn beam<const N: usize, I: Isa<N>>(
     // rb is NaN in most lanes: the pairs with it only where some lane has two roots.
     let count = if (two[0] | two[1] | two[2]).bits() != 0 { 6 } else { 3 };
     if I::F::COARSE {
-        // Coarse lanes: a cut within its spread (or the sliver tolerance) of an end or of
-        // another cut hands the lane over, conditioned or not (a chord through a beam near
-        // its focus can be 10⁻⁶ long in s, a few f32 ulps, and carry a tenth of a pixel).
+        // Coarse lanes: a cut within its spread (or the sliver tolerance) of another cut
+        // hands the lane over, conditioned or not (a chord through a beam near its focus can
+        // be 10⁻⁶ long in s, a few f32 ulps, and carry a tenth of a pixel); of an end, above.
         let spreads = [spread_a[0], spread_a[1], spread_a[2], spread_b[0], spread_b[1], spread_b[2]];
         // NaN spreads (no root) give eps (`max` takes its operand).
         let tol: [I::F; 6] = std::array::from_fn(|i| spreads[i].max(eps));
         for i in 0..count {
             let x = roots[i];
-            slow = slow | (x - s_lo).le(tol[i]) | (s_hi - x).le(tol[i]);
             for j in i + 1..count {
                 slow = slow | (x - roots[j]).abs().le(tol[i] + tol[j]);
             }
@@ -450,7 +464,7 @@ pub fn beam<const N: usize, I: Isa<N>>(
             }};
         }
         let err = r_err!(sa, r0, inv[0]) + r_err!(sb, r1, inv[2]);
-        slow = slow | inside & err.gt(v!(1e-3) * (r1 - r0).abs());
+        slow = slow | inside & !err.le(v!(1e-3) * (r1 - r0).abs());
     }
     let piece = active & inside & overlaps & !slow & sa.lt(sb);
     let mut value = [[0.0; N]; 3];
