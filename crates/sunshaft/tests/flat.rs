@@ -60,6 +60,34 @@ fn closed_form(scene: &sunshaft::scene::Scene, w: DVec3) -> Rgb {
     Rgb::new(ch(st.x, ss.x, e.x), ch(st.y, ss.y, e.y), ch(st.z, ss.z, e.z))
 }
 
+/// The flat-surface scene of the tests below: `model`, intersection `method`, the sun at
+/// (elevation, azimuth) in degrees, `camera.near` = `near`, a floor at [`FLOOR`].
+fn flat_case(
+    mesh: &sunshaft::surface::Mesh,
+    model: &str,
+    method: &str,
+    (elev, azim): (f64, f64),
+    near: f64,
+) -> sunshaft::scene::Scene {
+    let d = desc(&[
+        &format!("water.model={model}"),
+        &format!("render.intersection={method}"),
+        &format!("sun.elevation_deg={elev}"),
+        &format!("sun.azimuth_deg={azim}"),
+        &format!("camera.near={near}"),
+        &format!("water.floor_depth={FLOOR}"),
+        "camera.position=[3.0, -7.0, -2.0]",
+        // Looking down, so that the camera's view includes descending rays and the beams are
+        // not cut at its depth (`Scene::view_floor`): the directions below go everywhere.
+        "camera.look_at=[3.0, -9.0, -2.5]",
+        "water.sigma_a=[0.3, 0.08, 0.04]",
+        "water.sigma_s=[0.05, 0.06, 0.07]",
+        "water.phase_g=0.6",
+        "water.attenuation=[0.0758, 0.02197, 0.0025]",
+    ]);
+    scene(d, mesh)
+}
+
 #[test]
 fn flat_surface_matches_the_closed_form() {
     let mesh = flat_mesh(400.0, 6);
@@ -68,24 +96,7 @@ fn flat_surface_matches_the_closed_form() {
         for method in ["exact", "secant"] {
             for (elev, azim) in [(60.0, 0.0), (35.0, 40.0), (85.0, -120.0)] {
                 for near in [0.0, 1.5] {
-                    let d = desc(&[
-                        &format!("water.model={model}"),
-                        &format!("render.intersection={method}"),
-                        &format!("sun.elevation_deg={elev}"),
-                        &format!("sun.azimuth_deg={azim}"),
-                        &format!("camera.near={near}"),
-                        &format!("water.floor_depth={FLOOR}"),
-                        "camera.position=[3.0, -7.0, -2.0]",
-                        // Looking down, so that the camera's view includes descending rays
-                        // and the beams are not cut at its depth (`Scene::view_floor`): the
-                        // directions below go everywhere.
-                        "camera.look_at=[3.0, -9.0, -2.5]",
-                        "water.sigma_a=[0.3, 0.08, 0.04]",
-                        "water.sigma_s=[0.05, 0.06, 0.07]",
-                        "water.phase_g=0.6",
-                        "water.attenuation=[0.0758, 0.02197, 0.0025]",
-                    ]);
-                    let sc = scene(d, &mesh);
+                    let sc = flat_case(&mesh, model, method, (elev, azim), near);
                     let t = refract(sc.desc.sun.direction, DVec3::Y, 1.0 / 1.33).unwrap();
                     let mut dirs = vec![
                         -t,                                            // straight at the refracted sun: κ = 0
@@ -134,20 +145,7 @@ fn flat_surface_matches_the_closed_form_on_every_ray_path() {
         for model in ["physical", "thesis"] {
             for (elev, azim) in [(60.0, 0.0), (35.0, 40.0), (85.0, -120.0)] {
                 for near in [0.0, 1.5] {
-                    let d = desc(&[
-                        &format!("water.model={model}"),
-                        &format!("sun.elevation_deg={elev}"),
-                        &format!("sun.azimuth_deg={azim}"),
-                        &format!("camera.near={near}"),
-                        &format!("water.floor_depth={FLOOR}"),
-                        "camera.position=[3.0, -7.0, -2.0]",
-                        "camera.look_at=[3.0, -9.0, -2.5]",
-                        "water.sigma_a=[0.3, 0.08, 0.04]",
-                        "water.sigma_s=[0.05, 0.06, 0.07]",
-                        "water.phase_g=0.6",
-                        "water.attenuation=[0.0758, 0.02197, 0.0025]",
-                    ]);
-                    let sc = scene(d, &mesh);
+                    let sc = flat_case(&mesh, model, "exact", (elev, azim), near);
                     assert!(sunshaft::render::ray_path(&sc).is_some(), "the kernel applies");
                     let t = refract(sc.desc.sun.direction, DVec3::Y, 1.0 / 1.33).unwrap();
                     let dirs = [
