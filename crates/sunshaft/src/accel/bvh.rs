@@ -13,10 +13,11 @@
 //! attenuation, see `scene::prepare`), which the brute force applies too, so both finders
 //! give the same image.
 //!
-//! Boxes are stored in f32, rounded outward, and built by recursive median splits on the
-//! longest axis of the centroids, in parallel (rayon::join); the binary tree is then
-//! collapsed to 4-wide nodes whose four child boxes a ray tests at once in SIMD lanes. Hand-written: the crates that
-//! exist build over triangles or spheres, not over our conservative segment boxes.
+//! Boxes are stored in f32, rounded outward, sorted once along a Morton curve through their
+//! centroids and split at the middle of each run of that order, in parallel (rayon::join);
+//! the binary tree is then collapsed to 4-wide nodes whose four child boxes a ray tests at
+//! once in SIMD lanes. Hand-written: the crates that exist build over triangles or spheres,
+//! not over our conservative segment boxes.
 
 mod packets;
 mod slab;
@@ -217,8 +218,8 @@ impl Bvh {
         if self.nodes.is_empty() {
             return;
         }
-        // Three entries per level at most stay on the stack: 3 × the depth, which a median
-        // split keeps near log4 of the primitive count (≈ 11 for 4 million).
+        // Three entries per level at most stay on the stack: 3 × the depth, which splits
+        // at the middle keep near log4 of the primitive count (≈ 11 for 4 million).
         let mut stack = [0u32; 256];
         let mut sp = 1;
         while sp > 0 {
@@ -404,36 +405,71 @@ fn round_up(v: f64) -> f32 {
     if (f as f64) < v { above } else { f }
 }
 
-/// The binary hierarchy over `prims` (reordered into leaf order), root first: recursive
-/// median splits on the longest axis of the centroids. The splits move 16-byte items
-/// (centroid and index) rather than the primitives, which are put in order once at the end.
+/// The binary hierarchy over `prims` (reordered into leaf order), root first: the boxes
+/// sorted once along a Morton (Z-order) curve through their centroids, then split at the
+/// middle of each run of that order (Karras's linear BVH, with the median instead of the
+/// highest differing bit so that the tree stays balanced). One radix sort of 8-byte items
+/// instead of a median selection per node (which was half the hierarchy's build:
+/// BENCHMARKS.md); the curve's cells are cubes (one scale on every axis), so that the
+/// upper levels split the wide, shallow layer of beams across before they split it in
+/// depth, as splits on the longest axis did. The primitives are put in that order once.
 fn build(prims: &mut Vec<Prim>) -> Vec<Node> {
+    let empty = || (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+    let (lo, hi) = prims
+        .par_iter()
+        .map(|p| (p.bounds.centroid(), p.bounds.centroid()))
+        .reduce(empty, |a, b| (a.0.min(b.0), a.1.max(b.1)));
+    let scale = MORTON_CELLS / (hi - lo).max_element().max(f32::MIN_POSITIVE);
     let mut items: Vec<Item> = prims
         .par_iter()
         .enumerate()
-        .map(|(i, p)| Item { c: p.bounds.centroid().to_array(), index: i as u32 })
+        .map(|(i, p)| Item { key: morton((p.bounds.centroid() - lo) * scale), index: i as u32 })
         .collect();
+    // A stable sort: ties (boxes in one cell) stay in index order, the same tree every run.
+    radsort::sort_by_key(&mut items, |it| it.key);
     // One vector for the whole tree, each subtree built into its own part of it (in
     // parallel at the top): no subtree's nodes are copied into its parent's, which for the
     // 515,000 boxes of the production surface was some 40 MB of fresh memory.
-    let mut nodes = vec![Node { bounds: Aabb::EMPTY, first: 0, count: 0 }; node_count(items.len())];
-    let (root, rest) = nodes.split_first_mut().expect("at least the root");
-    build_sub(&mut items, prims, 0, root, rest, 1);
+    // The boxes in leaf order first, so that the leaves read them one after another.
     *prims = items.par_iter().map(|it| prims[it.index as usize]).collect();
+    drop(items);
+    let mut nodes = vec![Node { bounds: Aabb::EMPTY, first: 0, count: 0 }; node_count(prims.len())];
+    let (root, rest) = nodes.split_first_mut().expect("at least the root");
+    build_sub(prims, 0, root, rest, 1);
     nodes
 }
 
-/// A primitive's centroid and index, for the splits of [`build`].
+/// Cells of the Morton curve along each axis (10 bits, three of which fill 30: on the
+/// production surface's 64 m, cells of 6 cm, a quarter of a grid cell).
+const MORTON_CELLS: f32 = ((1u32 << 10) - 1) as f32;
+
+/// The Morton code of a point in [0, MORTON_CELLS]³: the bits of its three cell indices
+/// interleaved (x in bits 0, 3, 6, ..., y in 1, 4, ..., z in 2, 5, ...). By hand: the
+/// standard bit spreading, a few lines that no crate is needed for.
+fn morton(v: Vec3) -> u32 {
+    fn spread(c: f32) -> u32 {
+        // `as` saturates: NaN and below 0 to 0, above to u32::MAX (then clamped to 10 bits).
+        let mut x = (c as u32).min((1 << 10) - 1);
+        x = (x | x << 16) & 0x0300_00ff;
+        x = (x | x << 8) & 0x0300_f00f;
+        x = (x | x << 4) & 0x030c_30c3;
+        x = (x | x << 2) & 0x0924_9249;
+        x
+    }
+    spread(v.x) | spread(v.y) << 1 | spread(v.z) << 2
+}
+
+/// A primitive's Morton code and index, for the order of [`build`].
 #[derive(Clone, Copy)]
 struct Item {
-    c: [f32; 3],
+    key: u32,
     index: u32,
 }
 
 /// Subtrees with more primitives than this are built in parallel (rayon::join).
 const PARALLEL_PRIMS: usize = 1 << 15;
 
-/// How many nodes the tree over `n` items has ([`split`] halves at n/2; leaves hold at most
+/// How many nodes the tree over `n` items has ([`build_sub`] halves at n/2; leaves hold at most
 /// [`LEAF_SIZE`]). The halves of a level differ by at most one, so a level has at most two
 /// sizes: the recursion is memoized on them.
 fn node_count(n: usize) -> usize {
@@ -451,55 +487,34 @@ fn node_count(n: usize) -> usize {
     count(n, &mut Vec::new())
 }
 
-/// The subtree over `items` (reordered in place; `items[0]` is at `offset` in leaf order):
-/// its root into `root`, its other nodes into `rest` (exactly `node_count(items.len()) − 1`
-/// of them), whose first is node `base` of the tree. Layout: the root's two children first
-/// (they must be next to each other), then the rest of the left subtree, then the rest of
-/// the right one.
-fn build_sub(items: &mut [Item], prims: &[Prim], offset: usize, root: &mut Node, rest: &mut [Node], base: usize) {
-    if items.len() <= LEAF_SIZE {
-        let bounds = items.iter().fold(Aabb::EMPTY, |a, it| a.union(prims[it.index as usize].bounds));
-        *root = Node { bounds, first: offset as u32, count: items.len() as u32 };
+/// The subtree over `prims` (in leaf order; `prims[0]` is at `offset`): its root into
+/// `root`, its other nodes into `rest` (exactly `node_count(prims.len()) − 1` of them),
+/// whose first is node `base` of the tree. Layout: the root's two children first (they must
+/// be next to each other), then the rest of the left subtree, then the rest of the right one.
+fn build_sub(prims: &[Prim], offset: usize, root: &mut Node, rest: &mut [Node], base: usize) {
+    if prims.len() <= LEAF_SIZE {
+        let bounds = prims.iter().fold(Aabb::EMPTY, |a, p| a.union(p.bounds));
+        *root = Node { bounds, first: offset as u32, count: prims.len() as u32 };
         return;
     }
-    let mid = split(items);
-    let parallel = items.len() > PARALLEL_PRIMS;
-    let (left, right) = items.split_at_mut(mid);
+    // The middle of the run (`node_count` counts on it).
+    let mid = prims.len() / 2;
+    let parallel = prims.len() > PARALLEL_PRIMS;
+    let (left, right) = prims.split_at(mid);
     let (kids, rest) = rest.split_at_mut(2);
     let (l_rest, r_rest) = rest.split_at_mut(node_count(left.len()) - 1);
     let (l_root, r_root) = kids.split_at_mut(1);
     let (l_base, r_base) = (base + 2, base + 2 + l_rest.len());
     if parallel {
         rayon::join(
-            || build_sub(left, prims, offset, &mut l_root[0], l_rest, l_base),
-            || build_sub(right, prims, offset + mid, &mut r_root[0], r_rest, r_base),
+            || build_sub(left, offset, &mut l_root[0], l_rest, l_base),
+            || build_sub(right, offset + mid, &mut r_root[0], r_rest, r_base),
         );
     } else {
-        build_sub(left, prims, offset, &mut l_root[0], l_rest, l_base);
-        build_sub(right, prims, offset + mid, &mut r_root[0], r_rest, r_base);
+        build_sub(left, offset, &mut l_root[0], l_rest, l_base);
+        build_sub(right, offset + mid, &mut r_root[0], r_rest, r_base);
     }
     *root = Node { bounds: l_root[0].bounds.union(r_root[0].bounds), first: base as u32, count: 0 };
-}
-
-/// Splits `items` at their median on the longest axis of their centroids (reordering
-/// them), and returns the size of the first half.
-fn split(items: &mut [Item]) -> usize {
-    let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
-    for it in items.iter() {
-        let c = Vec3::from_array(it.c);
-        (lo, hi) = (lo.min(c), hi.max(c));
-    }
-    let ext = hi - lo;
-    let axis = if ext.x >= ext.y && ext.x >= ext.z {
-        0
-    } else if ext.y >= ext.z {
-        1
-    } else {
-        2
-    };
-    let mid = items.len() / 2;
-    items.select_nth_unstable_by(mid, |a, b| a.c[axis].total_cmp(&b.c[axis]));
-    mid
 }
 
 #[cfg(test)]
@@ -575,6 +590,23 @@ mod tests {
         let leaves: u32 = nodes.iter().map(|n| n.count).sum();
         assert_eq!(leaves, 5000, "every box in one leaf");
         assert!(nodes.iter().all(|n| n.bounds.lo[0] <= n.bounds.hi[0]), "a node left empty");
+    }
+
+    /// The Morton code interleaves the three cell indices bit by bit (against the plain
+    /// loop), clamps points outside the grid to its faces, and orders cells along the
+    /// Z curve: of two cells that differ in one axis only, the lower index comes first.
+    #[test]
+    fn morton_interleaves_the_cell_bits() {
+        let plain = |c: [u32; 3]| (0..30).map(|b| (c[b % 3] >> (b / 3) & 1) << b).sum::<u32>();
+        for i in 0..20_000u32 {
+            let c = [i * 7919 % 1024, i * 104_729 % 1024, (i * i + 3) % 1024];
+            let v = Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32);
+            assert_eq!(morton(v), plain(c), "cell {c:?}");
+            let mut up = v;
+            up[i as usize % 3] = (c[i as usize % 3] + 1).min(1023) as f32;
+            assert!(morton(up) >= morton(v), "cell {c:?}");
+        }
+        assert_eq!(morton(Vec3::new(-5.0, f32::NAN, 1e9)), plain([0, 0, 1023]));
     }
 
     #[test]
