@@ -427,12 +427,12 @@ fn build(prims: &mut Vec<Prim>) -> Vec<Node> {
         .collect();
     // A stable sort: ties (boxes in one cell) stay in index order, the same tree every run.
     radsort::sort_by_key(&mut items, |it| it.key);
-    // One vector for the whole tree, each subtree built into its own part of it (in
-    // parallel at the top): no subtree's nodes are copied into its parent's, which for the
-    // 515,000 boxes of the production surface was some 40 MB of fresh memory.
     // The boxes in leaf order first, so that the leaves read them one after another.
     *prims = items.par_iter().map(|it| prims[it.index as usize]).collect();
     drop(items);
+    // One vector for the whole tree, each subtree built into its own part of it (in
+    // parallel at the top): no subtree's nodes are copied into its parent's, which for the
+    // 515,000 boxes of the production surface was some 40 MB of fresh memory.
     let mut nodes = vec![Node { bounds: Aabb::EMPTY, first: 0, count: 0 }; node_count(prims.len())];
     let (root, rest) = nodes.split_first_mut().expect("at least the root");
     build_sub(prims, 0, root, rest, 1);
