@@ -143,7 +143,7 @@ impl<const N: usize, I: Isa<N>> Rays<N, I> {
 }
 
 /// The coarse lanes' ([`Lanes::COARSE`]) unit roundoff, 2⁻²⁴ (f32).
-const COARSE_ULP: f64 = 5.960_464_477_539_063e-8;
+const COARSE_ULP: f64 = f32::EPSILON as f64 / 2.0;
 /// The coarse lanes' bound on the relative error of an edge function's coefficient (a dot
 /// product of three f32 products with rounded factors) and of its evaluation: 16 roundoffs.
 const COARSE_GAMMA: f64 = 16.0 * COARSE_ULP;
