@@ -14,9 +14,9 @@
 //! give the same image.
 //!
 //! Boxes are stored in f32, rounded outward, sorted once along a Morton curve through their
-//! centroids and split at the middle of each run of that order, in parallel (rayon::join);
-//! the binary tree is then collapsed to 4-wide nodes whose four child boxes a ray tests at
-//! once in SIMD lanes. Hand-written: the crates that exist build over triangles or spheres,
+//! centroids; each run of that order is split at its middle and each half at its middle
+//! again, into the four children of a 4-wide node whose four boxes a ray tests at once in
+//! SIMD lanes (subtrees in parallel, rayon). Hand-written: the crates that exist build over triangles or spheres,
 //! not over our conservative segment boxes.
 
 mod packets;
@@ -68,12 +68,6 @@ impl Aabb {
         Aabb { lo: self.lo.min(o.lo), hi: self.hi.max(o.hi) }
     }
 
-    /// Half the surface area (for choosing which node to open).
-    fn area(&self) -> f32 {
-        let d = (self.hi - self.lo).max(Vec3::ZERO);
-        d.x * d.y + d.y * d.z + d.z * d.x
-    }
-
     fn centroid(&self) -> Vec3 {
         0.5 * (self.lo + self.hi)
     }
@@ -94,15 +88,6 @@ struct Prim {
     s1: f32,
 }
 
-#[derive(Debug, Clone, Copy)]
-struct Node {
-    bounds: Aabb,
-    /// Leaf: first primitive; interior: index of the left child (the right one follows it).
-    first: u32,
-    /// Primitives in a leaf; 0 for an interior node.
-    count: u32,
-}
-
 /// A node of the 4-wide hierarchy that rays traverse: the boxes of up to four children in
 /// SIMD lanes (structure of arrays), tested against a ray at once.
 #[derive(Debug, Clone, Copy)]
@@ -117,8 +102,14 @@ struct Node4 {
 
 const EMPTY_LANE: u32 = u32::MAX;
 
-/// The hierarchy: built binary (depth-first, both children of a node adjacent), then
-/// collapsed to 4-wide nodes for traversal.
+impl Node4 {
+    /// A node with no children (a value to fill the tree's vector with before it is built).
+    const EMPTY: Node4 =
+        Node4 { lo: [Vec4::INFINITY; 3], hi: [Vec4::NEG_INFINITY; 3], child: [0; 4], count: [EMPTY_LANE; 4] };
+}
+
+/// The hierarchy: 4-wide nodes, depth-first (the root first, then each interior child's
+/// subtree in lane order).
 #[derive(Debug)]
 pub struct Bvh {
     nodes: Vec<Node4>,
@@ -162,7 +153,7 @@ impl Bvh {
                 at += n;
             }
         });
-        let nodes = if prims.is_empty() { Vec::new() } else { collapse(&build(&mut prims)) };
+        let nodes = if prims.is_empty() { Vec::new() } else { build(&mut prims) };
         Bvh { nodes, prims, beams: beams.len(), shear }
     }
 
@@ -247,58 +238,6 @@ impl Bvh {
 #[inline(always)]
 fn ray_range(r: &Ray) -> (f32, f32) {
     ((r.r_min as f32) * 0.999 - 1e-3, (r.r_max as f32) * 1.001 + 1e-3)
-}
-
-/// Collapses the binary hierarchy (root first, as [`build`] returns it) into 4-wide
-/// nodes: each takes up to four descendants, opening the largest interior one first.
-fn collapse(bin: &[Node]) -> Vec<Node4> {
-    let mut out = Vec::with_capacity(bin.len() / 2 + 1);
-    collapse_into(bin, 0, &mut out);
-    out
-}
-
-fn collapse_into(bin: &[Node], root: usize, out: &mut Vec<Node4>) -> u32 {
-    let me = out.len();
-    out.push(Node4 { lo: [Vec4::ZERO; 3], hi: [Vec4::ZERO; 3], child: [0; 4], count: [EMPTY_LANE; 4] });
-    // Up to four descendants, on the stack (a heap vector per node was a third of the
-    // collapse).
-    let (mut kids, mut n) = ([root; 4], 1);
-    if bin[root].count == 0 {
-        (kids[0], kids[1], n) = (bin[root].first as usize, bin[root].first as usize + 1, 2);
-    }
-    while n < 4 {
-        let open = kids[..n]
-            .iter()
-            .enumerate()
-            .filter(|(_, k)| bin[**k].count == 0)
-            .max_by(|a, b| bin[*a.1].bounds.area().total_cmp(&bin[*b.1].bounds.area()));
-        let Some((at, &k)) = open else { break };
-        // As `swap_remove` then `extend`: the last kid moves into the opened one's place.
-        kids[at] = kids[n - 1];
-        (kids[n - 1], kids[n]) = (bin[k].first as usize, bin[k].first as usize + 1);
-        n += 1;
-    }
-    let kids = &kids[..n];
-    let mut node = out[me];
-    let (mut lo, mut hi) = ([[f32::INFINITY; 4]; 3], [[f32::NEG_INFINITY; 4]; 3]);
-    for (lane, &k) in kids.iter().enumerate() {
-        let b = bin[k].bounds;
-        for axis in 0..3 {
-            lo[axis][lane] = b.lo[axis];
-            hi[axis][lane] = b.hi[axis];
-        }
-        if bin[k].count > 0 {
-            node.child[lane] = bin[k].first;
-            node.count[lane] = bin[k].count;
-        } else {
-            node.count[lane] = 0;
-            node.child[lane] = collapse_into(bin, k, out);
-        }
-    }
-    node.lo = lo.map(Vec4::from_array);
-    node.hi = hi.map(Vec4::from_array);
-    out[me] = node;
-    me as u32
 }
 
 /// Where a beam's segments are cut along s (`segment_cuts`), found before the boxes so
@@ -405,15 +344,19 @@ fn round_up(v: f64) -> f32 {
     if (f as f64) < v { above } else { f }
 }
 
-/// The binary hierarchy over `prims` (reordered into leaf order), root first: the boxes
-/// sorted once along a Morton (Z-order) curve through their centroids, then split at the
-/// middle of each run of that order (Karras's linear BVH, with the median instead of the
-/// highest differing bit so that the tree stays balanced). One radix sort of 8-byte items
-/// instead of a median selection per node (which was half the hierarchy's build:
-/// BENCHMARKS.md); the curve's cells are cubes (one scale on every axis), so that the
-/// upper levels split the wide, shallow layer of beams across before they split it in
-/// depth, as splits on the longest axis did. The primitives are put in that order once.
-fn build(prims: &mut Vec<Prim>) -> Vec<Node> {
+/// The 4-wide hierarchy over `prims` (reordered into leaf order), root first: the boxes
+/// sorted once along a Morton (Z-order) curve through their centroids, then each run of
+/// that order split at its middle, and each half at its middle again, into a node's four
+/// children (Karras's linear BVH, with the median instead of the highest differing bit so
+/// that the tree stays balanced). One radix sort of 8-byte items instead of a median
+/// selection per node (which was half the hierarchy's build: BENCHMARKS.md); the curve's
+/// cells are cubes (one scale on every axis), so that the upper levels split the wide,
+/// shallow layer of beams across before they split it in depth, as splits on the longest
+/// axis did. The primitives are put in that order once, and the 4-wide nodes are built
+/// straight from it (a binary tree collapsed to 4-wide nodes was a fifth of the build and
+/// 8 MB more memory for the same tree: both levels of a binary split are one node's
+/// children).
+fn build(prims: &mut Vec<Prim>) -> Vec<Node4> {
     let empty = || (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
     let (lo, hi) = prims
         .par_iter()
@@ -431,11 +374,12 @@ fn build(prims: &mut Vec<Prim>) -> Vec<Node> {
     *prims = items.par_iter().map(|it| prims[it.index as usize]).collect();
     drop(items);
     // One vector for the whole tree, each subtree built into its own part of it (in
-    // parallel at the top): no subtree's nodes are copied into its parent's, which for the
-    // 515,000 boxes of the production surface was some 40 MB of fresh memory.
-    let mut nodes = vec![Node { bounds: Aabb::EMPTY, first: 0, count: 0 }; node_count(prims.len())];
-    let (root, rest) = nodes.split_first_mut().expect("at least the root");
-    build_sub(prims, 0, root, rest, 1);
+    // parallel at the top): no subtree's nodes are copied into its parent's.
+    let counts = node_counts(prims.len());
+    let total = nodes_of(&counts, prims.len());
+    let mut nodes = Vec::with_capacity(total);
+    nodes.par_extend(rayon::iter::repeat_n(Node4::EMPTY, total));
+    build_node(prims, 0, &mut nodes, 0, &counts);
     nodes
 }
 
@@ -466,55 +410,117 @@ struct Item {
     index: u32,
 }
 
-/// Subtrees with more primitives than this are built in parallel (rayon::join).
+/// Subtrees with more primitives than this are built in parallel (rayon).
 const PARALLEL_PRIMS: usize = 1 << 15;
 
-/// How many nodes the tree over `n` items has ([`build_sub`] halves at n/2; leaves hold at most
-/// [`LEAF_SIZE`]). The halves of a level differ by at most one, so a level has at most two
-/// sizes: the recursion is memoized on them.
-fn node_count(n: usize) -> usize {
-    fn count(n: usize, memo: &mut Vec<(usize, usize)>) -> usize {
+/// The runs of a node over `n` boxes, one per child (lane), in order: the halves of the run
+/// (n/2 and the rest), each that is more than a leaf's split at its middle again. A child
+/// of at most [`LEAF_SIZE`] boxes is a leaf, any other a node. (A run of at most a leaf's
+/// size, the root of a small tree, is the node's one child.)
+fn lanes(n: usize) -> ([usize; 4], usize) {
+    let (mut runs, mut count) = ([0; 4], 0);
+    for half in [n / 2, n - n / 2] {
         if n <= LEAF_SIZE {
-            return 1;
+            (runs[0], count) = (n, 1);
+            break;
         }
+        if half <= LEAF_SIZE {
+            runs[count] = half;
+            count += 1;
+        } else {
+            runs[count..count + 2].copy_from_slice(&[half / 2, half - half / 2]);
+            count += 2;
+        }
+    }
+    (runs, count)
+}
+
+/// How many nodes the tree over `n` boxes has (the root's and its descendants', by
+/// [`lanes`]), and of every subtree in it: (run, nodes) pairs, `n`'s last. The runs of a
+/// level are all ⌊n/4^d⌋ or ⌈n/4^d⌉, so a level has at most two sizes: the recursion is
+/// memoized on them, and the list is short (two entries a level).
+fn node_counts(n: usize) -> Vec<(usize, usize)> {
+    fn count(n: usize, memo: &mut Vec<(usize, usize)>) -> usize {
         if let Some(&(_, c)) = memo.iter().find(|(m, _)| *m == n) {
             return c;
         }
-        let c = 1 + count(n / 2, memo) + count(n - n / 2, memo);
+        let (runs, k) = lanes(n);
+        let c = 1 + runs[..k].iter().filter(|&&r| r > LEAF_SIZE).map(|&r| count(r, memo)).sum::<usize>();
         memo.push((n, c));
         c
     }
-    count(n, &mut Vec::new())
+    let mut memo = Vec::new();
+    count(n, &mut memo);
+    memo
 }
 
-/// The subtree over `prims` (in leaf order; `prims[0]` is at `offset`): its root into
-/// `root`, its other nodes into `rest` (exactly `node_count(prims.len()) − 1` of them),
-/// whose first is node `base` of the tree. Layout: the root's two children first (they must
-/// be next to each other), then the rest of the left subtree, then the rest of the right one.
-fn build_sub(prims: &[Prim], offset: usize, root: &mut Node, rest: &mut [Node], base: usize) {
-    if prims.len() <= LEAF_SIZE {
-        let bounds = prims.iter().fold(Aabb::EMPTY, |a, p| a.union(p.bounds));
-        *root = Node { bounds, first: offset as u32, count: prims.len() as u32 };
-        return;
+/// The node count of a subtree over `n` boxes, from [`node_counts`]'s list.
+fn nodes_of(counts: &[(usize, usize)], n: usize) -> usize {
+    counts.iter().find(|(m, _)| *m == n).expect("every subtree's run is in the list").1
+}
+
+/// One child of a node being built: its boxes (in leaf order, the first at `offset`) and,
+/// for an interior child, the part of the tree's vector its subtree goes to (its root is
+/// node `base`).
+struct Child<'a> {
+    prims: &'a [Prim],
+    offset: usize,
+    nodes: &'a mut [Node4],
+    base: usize,
+}
+
+impl Child<'_> {
+    /// Builds the child (a leaf is its boxes) and returns its bounds.
+    fn build(self, counts: &[(usize, usize)]) -> Aabb {
+        if self.prims.len() > LEAF_SIZE {
+            build_node(self.prims, self.offset, self.nodes, self.base, counts)
+        } else {
+            self.prims.iter().fold(Aabb::EMPTY, |a, p| a.union(p.bounds))
+        }
     }
-    // The middle of the run (`node_count` counts on it).
-    let mid = prims.len() / 2;
-    let parallel = prims.len() > PARALLEL_PRIMS;
-    let (left, right) = prims.split_at(mid);
-    let (kids, rest) = rest.split_at_mut(2);
-    let (l_rest, r_rest) = rest.split_at_mut(node_count(left.len()) - 1);
-    let (l_root, r_root) = kids.split_at_mut(1);
-    let (l_base, r_base) = (base + 2, base + 2 + l_rest.len());
-    if parallel {
-        rayon::join(
-            || build_sub(left, offset, &mut l_root[0], l_rest, l_base),
-            || build_sub(right, offset + mid, &mut r_root[0], r_rest, r_base),
-        );
+}
+
+/// The subtree over `prims` (in leaf order; `prims[0]` is at `offset`) into `nodes` (exactly
+/// `nodes_of(counts, prims.len())` of them: its root first, which is node `base` of the
+/// tree, then each interior child's subtree in lane order). Returns the bounds of all of
+/// `prims`.
+fn build_node(prims: &[Prim], offset: usize, nodes: &mut [Node4], base: usize, counts: &[(usize, usize)]) -> Aabb {
+    let (runs, count) = lanes(prims.len());
+    let (root, mut rest) = nodes.split_first_mut().expect("a node for the root");
+    let mut children: [Option<Child>; 4] = [None, None, None, None];
+    let (mut at, mut next) = (0, base + 1);
+    for (lane, &run) in runs[..count].iter().enumerate() {
+        let size = if run > LEAF_SIZE { nodes_of(counts, run) } else { 0 };
+        // An interior child's lane holds its node, a leaf's its boxes.
+        (root.child[lane], root.count[lane]) =
+            if size > 0 { (next as u32, 0) } else { ((offset + at) as u32, run as u32) };
+        let (mine, tail) = std::mem::take(&mut rest).split_at_mut(size);
+        rest = tail;
+        children[lane] = Some(Child { prims: &prims[at..at + run], offset: offset + at, nodes: mine, base: next });
+        (at, next) = (at + run, next + size);
+    }
+    let build = |c: Option<Child>| c.map(|c| c.build(counts));
+    let bounds = if prims.len() > PARALLEL_PRIMS {
+        let [a, b, c, d] = children;
+        let ((a, b), (c, d)) =
+            rayon::join(|| rayon::join(|| build(a), || build(b)), || rayon::join(|| build(c), || build(d)));
+        [a, b, c, d]
     } else {
-        build_sub(left, offset, &mut l_root[0], l_rest, l_base);
-        build_sub(right, offset + mid, &mut r_root[0], r_rest, r_base);
+        children.map(build)
+    };
+    let (mut lo, mut hi) = ([[f32::INFINITY; 4]; 3], [[f32::NEG_INFINITY; 4]; 3]);
+    let mut all = Aabb::EMPTY;
+    for (lane, b) in bounds.into_iter().enumerate() {
+        let Some(b) = b else { continue };
+        for axis in 0..3 {
+            lo[axis][lane] = b.lo[axis];
+            hi[axis][lane] = b.hi[axis];
+        }
+        all = all.union(b);
     }
-    *root = Node { bounds: l_root[0].bounds.union(r_root[0].bounds), first: base as u32, count: 0 };
+    root.lo = lo.map(Vec4::from_array);
+    root.hi = hi.map(Vec4::from_array);
+    all
 }
 
 #[cfg(test)]
@@ -566,15 +572,21 @@ mod tests {
 
     /// Every point of a beam segment, x(λ, s) = Σ λ_i (P_i + s t_i) for λ in the triangle and
     /// s in the segment's range, lies in its box and in its diagonal slabs (sheared frame).
-    /// The memoized count is the plain recursion's, and every node of a built tree is
-    /// written (none left at the placeholder).
+    /// The memoized count is the plain recursion's; a built tree has that many nodes, every
+    /// one written (none left empty), each box in exactly one leaf and the leaves in order,
+    /// and each lane's box holds what is below it.
     #[test]
     fn node_count_is_the_trees() {
         fn plain(n: usize) -> usize {
-            if n <= LEAF_SIZE { 1 } else { 1 + plain(n / 2) + plain(n - n / 2) }
+            let (runs, k) = lanes(n);
+            1 + runs[..k].iter().filter(|&&r| r > LEAF_SIZE).map(|&r| plain(r)).sum::<usize>()
         }
-        for n in (0..3000).chain([65_537, 1 << 17, 514_935]) {
-            assert_eq!(node_count(n), plain(n), "n = {n}");
+        for n in (1..3000).chain([65_537, 1 << 17, 514_935]) {
+            let counts = node_counts(n);
+            assert_eq!(nodes_of(&counts, n), plain(n), "n = {n}");
+            assert!(counts.iter().all(|&(m, c)| c == plain(m)), "n = {n}");
+            let (runs, k) = lanes(n);
+            assert_eq!(runs[..k].iter().sum::<usize>(), n, "n = {n}: the lanes split the run");
         }
         let mut prims: Vec<Prim> = (0..5000)
             .map(|i| {
@@ -587,9 +599,49 @@ mod tests {
             .collect();
         let nodes = build(&mut prims);
         assert_eq!(nodes.len(), plain(5000));
-        let leaves: u32 = nodes.iter().map(|n| n.count).sum();
-        assert_eq!(leaves, 5000, "every box in one leaf");
-        assert!(nodes.iter().all(|n| n.bounds.lo[0] <= n.bounds.hi[0]), "a node left empty");
+        // Walk from the root: every node once, the leaves' runs one after another.
+        let (mut seen, mut next_prim, mut stack) = (vec![false; nodes.len()], 0, vec![0usize]);
+        let lane_box = |n: &Node4, l: usize| Aabb {
+            lo: Vec3::new(n.lo[0].to_array()[l], n.lo[1].to_array()[l], n.lo[2].to_array()[l]),
+            hi: Vec3::new(n.hi[0].to_array()[l], n.hi[1].to_array()[l], n.hi[2].to_array()[l]),
+        };
+        let holds = |outer: Aabb, inner: Aabb| outer.lo.cmple(inner.lo).all() && outer.hi.cmpge(inner.hi).all();
+        while let Some(k) = stack.pop() {
+            assert!(!seen[k], "node {k} twice");
+            seen[k] = true;
+            let n = &nodes[k];
+            assert!(n.count[0] != EMPTY_LANE, "node {k} left empty");
+            // Lanes in reverse on the stack, so that leaves come in lane order.
+            for lane in (0..4).rev().filter(|&l| n.count[l] != EMPTY_LANE) {
+                if n.count[lane] == 0 {
+                    let c = &nodes[n.child[lane] as usize];
+                    for l in (0..4).filter(|&l| c.count[l] != EMPTY_LANE) {
+                        assert!(holds(lane_box(n, lane), lane_box(c, l)), "node {k} lane {lane}");
+                    }
+                    stack.push(n.child[lane] as usize);
+                }
+            }
+            for lane in (0..4).filter(|&l| n.count[l] != EMPTY_LANE && n.count[l] > 0) {
+                let (first, count) = (n.child[lane] as usize, n.count[lane] as usize);
+                assert!(count <= LEAF_SIZE);
+                for p in &prims[first..first + count] {
+                    assert!(holds(lane_box(n, lane), p.bounds), "node {k} lane {lane}");
+                }
+            }
+        }
+        assert!(seen.iter().all(|&s| s), "a node not reached");
+        let mut leaves: Vec<(u32, u32)> = nodes
+            .iter()
+            .flat_map(|n| {
+                (0..4).filter(|&l| n.count[l] != EMPTY_LANE && n.count[l] > 0).map(|l| (n.child[l], n.count[l]))
+            })
+            .collect();
+        leaves.sort_unstable();
+        for (first, count) in leaves {
+            assert_eq!(first as usize, next_prim, "the leaves cover the boxes once, in order");
+            next_prim += count as usize;
+        }
+        assert_eq!(next_prim, 5000, "every box in one leaf");
     }
 
     /// The Morton code interleaves the three cell indices bit by bit (against the plain

@@ -248,7 +248,7 @@ impl Scene {
         // The beams' mean direction: the sun refracted by a flat surface.
         let axis = crate::beam::optics::refract(desc.sun.direction, DVec3::Y, 1.0 / w.ior).unwrap_or(DVec3::NEG_Y);
         // The finder and the camera's per-beam data side by side: each is parallel, and
-        // each fills the other's sequential stretches (the finder's top split, its collapse).
+        // each fills the other's sequential stretches (the finder's sort of its boxes).
         let ((accel, accel_seconds), ((camera_inside, views), views_seconds)) = rayon::join(
             || timed(|| Accel::build(&built.beams, desc.render.accel, axis)),
             || timed(|| camera_views(&built.beams, cam)),
