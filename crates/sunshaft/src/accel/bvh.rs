@@ -113,7 +113,12 @@ impl Node4 {
 #[derive(Debug)]
 pub struct Bvh {
     nodes: Vec<Node4>,
+    /// The segment boxes in beam order (each beam's one after another, down s), so that a
+    /// list of them sorted by index is sorted by beam.
     prims: Vec<Prim>,
+    /// The boxes' indices in leaf order (the Morton order of [`build`]): a leaf is a run of
+    /// it (`Node4::child` its first position, `Node4::count` its length).
+    order: Vec<u32>,
     beams: usize,
     /// The shear (k_x, k_z) of the hierarchy's frame.
     shear: (f64, f64),
@@ -153,8 +158,8 @@ impl Bvh {
                 at += n;
             }
         });
-        let nodes = if prims.is_empty() { Vec::new() } else { build(&mut prims) };
-        Bvh { nodes, prims, beams: beams.len(), shear }
+        let (nodes, order) = if prims.is_empty() { (Vec::new(), Vec::new()) } else { build(&prims) };
+        Bvh { nodes, prims, order, beams: beams.len(), shear }
     }
 
     /// How many beams the hierarchy was built over.
@@ -193,7 +198,7 @@ impl Bvh {
         };
         let one = slab::BoxRays::one(self, ray);
         self.walk(node_test, |first, count| {
-            for p in &self.prims[first..first + count] {
+            for p in self.leaf(first, count) {
                 if one.hits(p) != 0 {
                     hit(p.beam, p.s0, p.s1);
                 }
@@ -201,9 +206,15 @@ impl Bvh {
         });
     }
 
+    /// The boxes of the leaf at `first`, `count` long (positions in [`Bvh::order`]).
+    #[inline(always)]
+    fn leaf(&self, first: usize, count: usize) -> impl Iterator<Item = &Prim> {
+        self.order[first..first + count].iter().map(|&k| &self.prims[k as usize])
+    }
+
     /// The walk that every query shares: from the root, opens each child whose bit
     /// `node_test` sets and calls `leaf(first, count)` for a leaf's primitives
-    /// `prims[first..first + count]`.
+    /// at positions `first..first + count` of [`Bvh::order`].
     #[inline(always)]
     fn walk(&self, node_test: impl Fn(&Node4) -> u32, mut leaf: impl FnMut(usize, usize)) {
         if self.nodes.is_empty() {
@@ -352,11 +363,12 @@ fn round_up(v: f64) -> f32 {
 /// selection per node (which was half the hierarchy's build: BENCHMARKS.md); the curve's
 /// cells are cubes (one scale on every axis), so that the upper levels split the wide,
 /// shallow layer of beams across before they split it in depth, as splits on the longest
-/// axis did. The primitives are put in that order once, and the 4-wide nodes are built
-/// straight from it (a binary tree collapsed to 4-wide nodes was a fifth of the build and
-/// 8 MB more memory for the same tree: both levels of a binary split are one node's
-/// children).
-fn build(prims: &mut Vec<Prim>) -> Vec<Node4> {
+/// axis did. The 4-wide nodes are built straight from that order (a binary tree collapsed
+/// to 4-wide nodes was a fifth of the build and 8 MB more memory for the same tree: both
+/// levels of a binary split are one node's children). Returns the nodes and the order; the
+/// boxes stay where they are (copying them into the order was 33 MB of fresh memory and a
+/// sixth of the build, and tiles' lists read them in beam order).
+fn build(prims: &[Prim]) -> (Vec<Node4>, Vec<u32>) {
     let empty = || (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
     let (lo, hi) = prims
         .par_iter()
@@ -370,8 +382,7 @@ fn build(prims: &mut Vec<Prim>) -> Vec<Node4> {
         .collect();
     // A stable sort: ties (boxes in one cell) stay in index order, the same tree every run.
     radsort::sort_by_key(&mut items, |it| it.key);
-    // The boxes in leaf order first, so that the leaves read them one after another.
-    *prims = items.par_iter().map(|it| prims[it.index as usize]).collect();
+    let order: Vec<u32> = items.par_iter().map(|it| it.index).collect();
     drop(items);
     // One vector for the whole tree, each subtree built into its own part of it (in
     // parallel at the top): no subtree's nodes are copied into its parent's.
@@ -379,8 +390,8 @@ fn build(prims: &mut Vec<Prim>) -> Vec<Node4> {
     let total = nodes_of(&counts, prims.len());
     let mut nodes = Vec::with_capacity(total);
     nodes.par_extend(rayon::iter::repeat_n(Node4::EMPTY, total));
-    build_node(prims, 0, &mut nodes, 0, &counts);
-    nodes
+    build_node(Run { order: &order, prims }, 0, &mut nodes, 0, &counts);
+    (nodes, order)
 }
 
 /// Cells of the Morton curve along each axis (10 bits, three of which fill 30: on the
@@ -463,7 +474,7 @@ fn nodes_of(counts: &[(usize, usize)], n: usize) -> usize {
 /// for an interior child, the part of the tree's vector its subtree goes to (its root is
 /// node `base`).
 struct Child<'a> {
-    prims: &'a [Prim],
+    run: Run<'a>,
     offset: usize,
     nodes: &'a mut [Node4],
     base: usize,
@@ -472,35 +483,43 @@ struct Child<'a> {
 impl Child<'_> {
     /// Builds the child (a leaf is its boxes) and returns its bounds.
     fn build(self, counts: &[(usize, usize)]) -> Aabb {
-        if self.prims.len() > LEAF_SIZE {
-            build_node(self.prims, self.offset, self.nodes, self.base, counts)
+        if self.run.order.len() > LEAF_SIZE {
+            build_node(self.run, self.offset, self.nodes, self.base, counts)
         } else {
-            self.prims.iter().fold(Aabb::EMPTY, |a, p| a.union(p.bounds))
+            self.run.order.iter().fold(Aabb::EMPTY, |a, &k| a.union(self.run.prims[k as usize].bounds))
         }
     }
 }
 
-/// The subtree over `prims` (in leaf order; `prims[0]` is at `offset`) into `nodes` (exactly
-/// `nodes_of(counts, prims.len())` of them: its root first, which is node `base` of the
-/// tree, then each interior child's subtree in lane order). Returns the bounds of all of
-/// `prims`.
-fn build_node(prims: &[Prim], offset: usize, nodes: &mut [Node4], base: usize, counts: &[(usize, usize)]) -> Aabb {
-    let (runs, count) = lanes(prims.len());
+/// A run of the leaf order (`order`, indices into all the boxes, `prims`).
+#[derive(Clone, Copy)]
+struct Run<'a> {
+    order: &'a [u32],
+    prims: &'a [Prim],
+}
+
+/// The subtree over the boxes of `run` (its first at position `offset` of the leaf order)
+/// into `nodes` (exactly `nodes_of(counts, run.order.len())` of them: its root first, which
+/// is node `base` of the tree, then each interior child's subtree in lane order). Returns
+/// the bounds of all of its boxes.
+fn build_node(run: Run, offset: usize, nodes: &mut [Node4], base: usize, counts: &[(usize, usize)]) -> Aabb {
+    let (runs, count) = lanes(run.order.len());
     let (root, mut rest) = nodes.split_first_mut().expect("a node for the root");
     let mut children: [Option<Child>; 4] = [None, None, None, None];
     let (mut at, mut next) = (0, base + 1);
-    for (lane, &run) in runs[..count].iter().enumerate() {
-        let size = if run > LEAF_SIZE { nodes_of(counts, run) } else { 0 };
+    for (lane, &len) in runs[..count].iter().enumerate() {
+        let size = if len > LEAF_SIZE { nodes_of(counts, len) } else { 0 };
         // An interior child's lane holds its node, a leaf's its boxes.
         (root.child[lane], root.count[lane]) =
-            if size > 0 { (next as u32, 0) } else { ((offset + at) as u32, run as u32) };
+            if size > 0 { (next as u32, 0) } else { ((offset + at) as u32, len as u32) };
         let (mine, tail) = std::mem::take(&mut rest).split_at_mut(size);
         rest = tail;
-        children[lane] = Some(Child { prims: &prims[at..at + run], offset: offset + at, nodes: mine, base: next });
-        (at, next) = (at + run, next + size);
+        let part = Run { order: &run.order[at..at + len], prims: run.prims };
+        children[lane] = Some(Child { run: part, offset: offset + at, nodes: mine, base: next });
+        (at, next) = (at + len, next + size);
     }
     let build = |c: Option<Child>| c.map(|c| c.build(counts));
-    let bounds = if prims.len() > PARALLEL_PRIMS {
+    let bounds = if run.order.len() > PARALLEL_PRIMS {
         let [a, b, c, d] = children;
         let ((a, b), (c, d)) =
             rayon::join(|| rayon::join(|| build(a), || build(b)), || rayon::join(|| build(c), || build(d)));
@@ -588,7 +607,7 @@ mod tests {
             let (runs, k) = lanes(n);
             assert_eq!(runs[..k].iter().sum::<usize>(), n, "n = {n}: the lanes split the run");
         }
-        let mut prims: Vec<Prim> = (0..5000)
+        let prims: Vec<Prim> = (0..5000)
             .map(|i| {
                 let x = (i as f32 * 0.618).fract() * 10.0;
                 Prim {
@@ -597,8 +616,11 @@ mod tests {
                 }
             })
             .collect();
-        let nodes = build(&mut prims);
+        let (nodes, order) = build(&prims);
         assert_eq!(nodes.len(), plain(5000));
+        let mut sorted = order.clone();
+        sorted.sort_unstable();
+        assert!(sorted.iter().enumerate().all(|(i, &k)| k as usize == i), "the order is a permutation");
         // Walk from the root: every node once, the leaves' runs one after another.
         let (mut seen, mut next_prim, mut stack) = (vec![false; nodes.len()], 0, vec![0usize]);
         let lane_box = |n: &Node4, l: usize| Aabb {
@@ -624,8 +646,8 @@ mod tests {
             for lane in (0..4).filter(|&l| n.count[l] != EMPTY_LANE && n.count[l] > 0) {
                 let (first, count) = (n.child[lane] as usize, n.count[lane] as usize);
                 assert!(count <= LEAF_SIZE);
-                for p in &prims[first..first + count] {
-                    assert!(holds(lane_box(n, lane), p.bounds), "node {k} lane {lane}");
+                for &i in &order[first..first + count] {
+                    assert!(holds(lane_box(n, lane), prims[i as usize].bounds), "node {k} lane {lane}");
                 }
             }
         }
@@ -665,6 +687,8 @@ mod tests {
     fn segment_bounds_hold_the_segment() {
         let beams = beams();
         let bvh = Bvh::build(&beams, DVec3::new(0.15, -1.0, 0.05).normalize());
+        // In beam order, down s (what `sort_by_beam` relies on).
+        assert!(bvh.prims.windows(2).all(|w| (w[0].beam, w[0].s0) < (w[1].beam, w[1].s0)), "not in beam order");
         let mut tight = 0;
         for p in &bvh.prims {
             let b = &beams[p.beam as usize];

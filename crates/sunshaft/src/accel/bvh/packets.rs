@@ -34,7 +34,7 @@ impl Bvh {
         self.walk(
             |node| cone.test(node),
             |first, count| {
-                for p in &self.prims[first..first + count] {
+                for p in self.leaf(first, count) {
                     let rays_in = packet.hits(p);
                     if rays_in != 0 {
                         hit(rays_in, p.beam, p.s0, p.s1);
@@ -65,7 +65,8 @@ impl Bvh {
         self.walk(
             |node| if full.get() { 0 } else { cone.test(node) },
             |first, count| {
-                out.extend((first..first + count).filter(|&k| cone.test_box(&self.prims[k].bounds)).map(|k| k as u32));
+                let leaf = self.order[first..first + count].iter().copied();
+                out.extend(leaf.filter(|&k| cone.test_box(&self.prims[k as usize].bounds)));
                 full.set(out.len() > limit);
             },
         );
@@ -84,9 +85,10 @@ impl Bvh {
         out.extend(list.iter().copied().filter(|&k| cone.test_box(&self.prims[k as usize].bounds)));
     }
 
-    /// Sorts a [`Bvh::frustum`] list by beam, as [`Bvh::scan`] needs it.
+    /// Sorts a [`Bvh::frustum`] list by beam, as [`Bvh::scan`] needs it: by index, the
+    /// boxes being in beam order ([`Bvh::build`]).
     pub fn sort_by_beam(&self, list: &mut [u32]) {
-        list.sort_unstable_by_key(|&k| self.prims[k as usize].beam);
+        list.sort_unstable();
     }
 
     /// The candidates of `rays` (up to [`PACKET`], from one origin) over a [`Bvh::frustum`]
