@@ -101,59 +101,61 @@ pub fn build_beams(mesh: &Mesh, settings: &BeamSettings) -> BeamBuild {
         .collect();
     let transmit: Vec<f64> = normals.par_iter().map(|&n| fresnel_transmittance(-n.dot(omega), settings.ior)).collect();
 
-    /// What becomes of a triangle: its beam's vertex indices (ordered upward) and flux, or
-    /// why it has none.
-    enum Outcome {
-        Beam([usize; 3], Rgb),
+    /// Why a triangle has no beam.
+    #[derive(Debug, Clone, Copy)]
+    enum Skip {
         ZeroArea,
         FacingAway,
         Duplicate,
     }
     let duplicate = duplicate_triangles(mesh);
-    // Two passes: which triangles get a beam (a few products each), then the beams, built
-    // straight into their place in one vector (an indexed parallel collect: no per-beam
-    // allocation and no copy of the ~60 MB of beams, which cost more than the beams'
-    // arithmetic: BENCHMARKS.md, preparation).
-    let outcomes: Vec<Outcome> = mesh
-        .triangles
-        .par_iter()
-        .zip(&duplicate)
-        .map(|(tri, &duplicate)| {
-            if duplicate {
-                return Outcome::Duplicate;
-            }
-            let mut idx = tri.map(|i| i as usize);
-            let pos = idx.map(|i| mesh.positions[i]);
-            let mut a2 = (pos[1] - pos[0]).cross(pos[2] - pos[0]);
-            let scale = (pos[1] - pos[0]).length() * (pos[2] - pos[0]).length();
-            if a2.length().partial_cmp(&(1e-12 * scale)) != Some(std::cmp::Ordering::Greater) {
-                return Outcome::ZeroArea;
-            }
-            if a2.y < 0.0 {
-                idx.swap(1, 2);
-                a2 = -a2;
-            }
-            let area_vec = 0.5 * a2;
-            let cos_flux = (-area_vec.dot(omega)).max(0.0);
-            if settings.model == Model::Physical && cos_flux <= 0.0 {
-                return Outcome::FacingAway;
-            }
-            let t_mean = idx.iter().map(|&i| transmit[i]).sum::<f64>() / 3.0;
-            Outcome::Beam(idx, settings.irradiance * (t_mean * cos_flux))
-        })
-        .collect();
+    // What becomes of triangle `t`: its beam's vertex indices (ordered upward) and flux, or
+    // why it has none.
+    let outcome = |t: usize| -> Result<([usize; 3], Rgb), Skip> {
+        if duplicate[t] {
+            return Err(Skip::Duplicate);
+        }
+        let mut idx = mesh.triangles[t].map(|i| i as usize);
+        let pos = idx.map(|i| mesh.positions[i]);
+        let mut a2 = (pos[1] - pos[0]).cross(pos[2] - pos[0]);
+        let scale = (pos[1] - pos[0]).length() * (pos[2] - pos[0]).length();
+        if a2.length().partial_cmp(&(1e-12 * scale)) != Some(std::cmp::Ordering::Greater) {
+            return Err(Skip::ZeroArea);
+        }
+        if a2.y < 0.0 {
+            idx.swap(1, 2);
+            a2 = -a2;
+        }
+        let area_vec = 0.5 * a2;
+        let cos_flux = (-area_vec.dot(omega)).max(0.0);
+        if settings.model == Model::Physical && cos_flux <= 0.0 {
+            return Err(Skip::FacingAway);
+        }
+        let t_mean = idx.iter().map(|&i| transmit[i]).sum::<f64>() / 3.0;
+        Ok((idx, settings.irradiance * (t_mean * cos_flux)))
+    };
+    // Two passes: which triangles get a beam (a few products each; a byte a triangle), then
+    // the beams from those triangles again, built straight into their place in one vector
+    // (an indexed parallel collect: no per-beam allocation and no copy of the ~50 MB of
+    // beams, which cost more than the beams' arithmetic; nor 14 MB of kept vertex indices
+    // and fluxes to fault in: BENCHMARKS.md, preparation).
+    let skipped: Vec<Option<Skip>> = (0..mesh.triangles.len()).into_par_iter().map(|t| outcome(t).err()).collect();
     let mut out = BeamBuild::default();
-    let mut kept = Vec::with_capacity(outcomes.len());
-    for o in &outcomes {
-        match o {
-            Outcome::Beam(idx, flux) => kept.push((*idx, *flux)),
-            Outcome::ZeroArea => out.zero_area += 1,
-            Outcome::FacingAway => out.facing_away += 1,
-            Outcome::Duplicate => out.duplicates += 1,
+    let mut kept = Vec::with_capacity(skipped.len());
+    for (t, skip) in skipped.iter().enumerate() {
+        match skip {
+            None => kept.push(t as u32),
+            Some(Skip::ZeroArea) => out.zero_area += 1,
+            Some(Skip::FacingAway) => out.facing_away += 1,
+            Some(Skip::Duplicate) => out.duplicates += 1,
         }
     }
     kept.par_iter()
-        .map(|&(idx, flux)| make_beam(idx.map(|i| mesh.positions[i]), idx.map(|i| refracted[i]), flux, settings))
+        .map(|&t| {
+            // The same computation as in the first pass, so the same outcome.
+            let (idx, flux) = outcome(t as usize).expect("a triangle the first pass kept");
+            make_beam(idx.map(|i| mesh.positions[i]), idx.map(|i| refracted[i]), flux, settings)
+        })
         .collect_into_vec(&mut out.beams);
     out
 }
