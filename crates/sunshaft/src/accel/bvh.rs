@@ -375,14 +375,12 @@ fn build(prims: &[Prim]) -> (Vec<Node4>, Vec<u32>) {
         .map(|p| (p.bounds.centroid(), p.bounds.centroid()))
         .reduce(empty, |a, b| (a.0.min(b.0), a.1.max(b.1)));
     let scale = MORTON_CELLS / (hi - lo).max_element().max(f32::MIN_POSITIVE);
-    let mut items: Vec<Item> = prims
+    let items: Vec<Item> = prims
         .par_iter()
         .enumerate()
         .map(|(i, p)| Item { key: morton((p.bounds.centroid() - lo) * scale), index: i as u32 })
         .collect();
-    // A stable sort: ties (boxes in one cell) stay in index order, the same tree every run.
-    radsort::sort_by_key(&mut items, |it| it.key);
-    let order: Vec<u32> = items.par_iter().map(|it| it.index).collect();
+    let order: Vec<u32> = sort_by_key(&items).par_iter().map(|it| it.index).collect();
     drop(items);
     // One vector for the whole tree, each subtree built into its own part of it (in
     // parallel at the top): no subtree's nodes are copied into its parent's.
@@ -419,6 +417,39 @@ fn morton(v: Vec3) -> u32 {
 struct Item {
     key: u32,
     index: u32,
+}
+
+/// `items` sorted by key, stably (ties, boxes in one cell, stay in index order: the same
+/// tree every run). One pass buckets them by the key's top six bits (the 30-bit codes'
+/// coarsest two octree levels) into place, then each bucket is radix sorted (`radsort`) in
+/// parallel: radsort alone is serial, a sixth of the hierarchy's build on 515,000 boxes.
+fn sort_by_key(items: &[Item]) -> Vec<Item> {
+    const SHIFT: u32 = 24;
+    let bucket = |it: &Item| (it.key >> SHIFT) as usize;
+    let mut next = [0usize; 64];
+    for it in items {
+        next[bucket(it)] += 1;
+    }
+    let sizes = next;
+    let mut start = 0;
+    for n in &mut next {
+        (*n, start) = (start, start + *n);
+    }
+    let mut sorted = vec![Item { key: 0, index: 0 }; items.len()];
+    for it in items {
+        let b = bucket(it);
+        sorted[next[b]] = *it;
+        next[b] += 1;
+    }
+    let mut parts = Vec::with_capacity(sizes.len());
+    let mut rest = sorted.as_mut_slice();
+    for n in sizes {
+        let (part, tail) = std::mem::take(&mut rest).split_at_mut(n);
+        parts.push(part);
+        rest = tail;
+    }
+    parts.into_par_iter().for_each(|part| radsort::sort_by_key(part, |it| it.key));
+    sorted
 }
 
 /// Subtrees with more primitives than this are built in parallel (rayon).
@@ -664,6 +695,21 @@ mod tests {
             next_prim += count as usize;
         }
         assert_eq!(next_prim, 5000, "every box in one leaf");
+    }
+
+    /// The bucketed sort gives what one stable sort of the whole gives (keys over all 30
+    /// bits, many ties, buckets empty and full).
+    #[test]
+    fn bucketed_sort_is_the_stable_sort() {
+        for (n, spread) in [(0, 1), (1, 1), (5000, 1 << 30), (20_000, 1 << 26), (3000, 7)] {
+            let items: Vec<Item> =
+                (0..n as u32).map(|i| Item { key: i.wrapping_mul(2_654_435_761) % spread, index: i }).collect();
+            let mut want = items.clone();
+            want.sort_by_key(|it| it.key);
+            let got = sort_by_key(&items);
+            let pairs = |v: &[Item]| v.iter().map(|it| (it.key, it.index)).collect::<Vec<_>>();
+            assert_eq!(pairs(&got), pairs(&want), "n = {n}");
+        }
     }
 
     /// The Morton code interleaves the three cell indices bit by bit (against the plain
