@@ -16,8 +16,8 @@
 //! Boxes are stored in f32, rounded outward, sorted once along a Morton curve through their
 //! centroids; each run of that order is split at its middle and each half at its middle
 //! again, into the four children of a 4-wide node whose four boxes a ray tests at once in
-//! SIMD lanes (subtrees in parallel, rayon). Hand-written: the crates that exist build over triangles or spheres,
-//! not over our conservative segment boxes.
+//! SIMD lanes (subtrees in parallel, rayon). Hand-written: the crates that exist build over
+//! triangles or spheres, not over our conservative segment boxes.
 
 mod packets;
 mod slab;
@@ -355,7 +355,7 @@ fn round_up(v: f64) -> f32 {
     if (f as f64) < v { above } else { f }
 }
 
-/// The 4-wide hierarchy over `prims` (reordered into leaf order), root first: the boxes
+/// The 4-wide hierarchy over `prims`, root first: the boxes
 /// sorted once along a Morton (Z-order) curve through their centroids, then each run of
 /// that order split at its middle, and each half at its middle again, into a node's four
 /// children (Karras's linear BVH, with the median instead of the highest differing bit so
@@ -380,7 +380,7 @@ fn build(prims: &[Prim]) -> (Vec<Node4>, Vec<u32>) {
         .enumerate()
         .map(|(i, p)| Item { key: morton((p.bounds.centroid() - lo) * scale), index: i as u32 })
         .collect();
-    let order: Vec<u32> = sort_by_key(&items).par_iter().map(|it| it.index).collect();
+    let order: Vec<u32> = sorted_by_key(&items).par_iter().map(|it| it.index).collect();
     drop(items);
     // One vector for the whole tree, each subtree built into its own part of it (in
     // parallel at the top): no subtree's nodes are copied into its parent's.
@@ -421,9 +421,10 @@ struct Item {
 
 /// `items` sorted by key, stably (ties, boxes in one cell, stay in index order: the same
 /// tree every run). One pass buckets them by the key's top six bits (the 30-bit codes'
-/// coarsest two octree levels) into place, then each bucket is radix sorted (`radsort`) in
-/// parallel: radsort alone is serial, a sixth of the hierarchy's build on 515,000 boxes.
-fn sort_by_key(items: &[Item]) -> Vec<Item> {
+/// coarsest two octree levels; [`morton`] sets no higher bit) into place, then each bucket
+/// is radix sorted (`radsort`) in parallel: radsort alone is serial, a sixth of the
+/// hierarchy's build on 515,000 boxes.
+fn sorted_by_key(items: &[Item]) -> Vec<Item> {
     const SHIFT: u32 = 24;
     let bucket = |it: &Item| (it.key >> SHIFT) as usize;
     let mut next = [0usize; 64];
@@ -460,12 +461,11 @@ const PARALLEL_PRIMS: usize = 1 << 15;
 /// of at most [`LEAF_SIZE`] boxes is a leaf, any other a node. (A run of at most a leaf's
 /// size, the root of a small tree, is the node's one child.)
 fn lanes(n: usize) -> ([usize; 4], usize) {
+    if n <= LEAF_SIZE {
+        return ([n, 0, 0, 0], 1);
+    }
     let (mut runs, mut count) = ([0; 4], 0);
     for half in [n / 2, n - n / 2] {
-        if n <= LEAF_SIZE {
-            (runs[0], count) = (n, 1);
-            break;
-        }
         if half <= LEAF_SIZE {
             runs[count] = half;
             count += 1;
@@ -620,8 +620,6 @@ mod tests {
         assert!(found_some > 50, "only {found_some} rays met a box");
     }
 
-    /// Every point of a beam segment, x(λ, s) = Σ λ_i (P_i + s t_i) for λ in the triangle and
-    /// s in the segment's range, lies in its box and in its diagonal slabs (sheared frame).
     /// The memoized count is the plain recursion's; a built tree has that many nodes, every
     /// one written (none left empty), each box in exactly one leaf and the leaves in order,
     /// and each lane's box holds what is below it.
@@ -652,8 +650,8 @@ mod tests {
         let mut sorted = order.clone();
         sorted.sort_unstable();
         assert!(sorted.iter().enumerate().all(|(i, &k)| k as usize == i), "the order is a permutation");
-        // Walk from the root: every node once, the leaves' runs one after another.
-        let (mut seen, mut next_prim, mut stack) = (vec![false; nodes.len()], 0, vec![0usize]);
+        // Walk from the root: every node once.
+        let (mut seen, mut stack) = (vec![false; nodes.len()], vec![0usize]);
         let lane_box = |n: &Node4, l: usize| Aabb {
             lo: Vec3::new(n.lo[0].to_array()[l], n.lo[1].to_array()[l], n.lo[2].to_array()[l]),
             hi: Vec3::new(n.hi[0].to_array()[l], n.hi[1].to_array()[l], n.hi[2].to_array()[l]),
@@ -664,8 +662,7 @@ mod tests {
             seen[k] = true;
             let n = &nodes[k];
             assert!(n.count[0] != EMPTY_LANE, "node {k} left empty");
-            // Lanes in reverse on the stack, so that leaves come in lane order.
-            for lane in (0..4).rev().filter(|&l| n.count[l] != EMPTY_LANE) {
+            for lane in (0..4).filter(|&l| n.count[l] != EMPTY_LANE) {
                 if n.count[lane] == 0 {
                     let c = &nodes[n.child[lane] as usize];
                     for l in (0..4).filter(|&l| c.count[l] != EMPTY_LANE) {
@@ -690,6 +687,7 @@ mod tests {
             })
             .collect();
         leaves.sort_unstable();
+        let mut next_prim = 0;
         for (first, count) in leaves {
             assert_eq!(first as usize, next_prim, "the leaves cover the boxes once, in order");
             next_prim += count as usize;
@@ -706,7 +704,7 @@ mod tests {
                 (0..n as u32).map(|i| Item { key: i.wrapping_mul(2_654_435_761) % spread, index: i }).collect();
             let mut want = items.clone();
             want.sort_by_key(|it| it.key);
-            let got = sort_by_key(&items);
+            let got = sorted_by_key(&items);
             let pairs = |v: &[Item]| v.iter().map(|it| (it.key, it.index)).collect::<Vec<_>>();
             assert_eq!(pairs(&got), pairs(&want), "n = {n}");
         }
@@ -729,6 +727,9 @@ mod tests {
         assert_eq!(morton(Vec3::new(-5.0, f32::NAN, 1e9)), plain([0, 0, 1023]));
     }
 
+    /// Every point of a beam segment, x(λ, s) = Σ λ_i (P_i + s t_i) for λ in the triangle and
+    /// s in the segment's range, lies in its box and in its diagonal slabs (sheared frame);
+    /// the boxes are in beam order, down each beam.
     #[test]
     fn segment_bounds_hold_the_segment() {
         let beams = beams();
