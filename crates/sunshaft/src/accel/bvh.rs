@@ -206,10 +206,16 @@ impl Bvh {
         });
     }
 
-    /// The boxes of the leaf at `first`, `count` long (positions in [`Bvh::order`]).
+    /// The box indices of the leaf at `first`, `count` long (positions in [`Bvh::order`]).
+    #[inline(always)]
+    fn leaf_indices(&self, first: usize, count: usize) -> &[u32] {
+        &self.order[first..first + count]
+    }
+
+    /// The boxes of that leaf.
     #[inline(always)]
     fn leaf(&self, first: usize, count: usize) -> impl Iterator<Item = &Prim> {
-        self.order[first..first + count].iter().map(|&k| &self.prims[k as usize])
+        self.leaf_indices(first, count).iter().map(|&k| &self.prims[k as usize])
     }
 
     /// The walk that every query shares: from the root, opens each child whose bit

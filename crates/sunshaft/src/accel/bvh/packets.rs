@@ -65,7 +65,7 @@ impl Bvh {
         self.walk(
             |node| if full.get() { 0 } else { cone.test(node) },
             |first, count| {
-                let leaf = self.order[first..first + count].iter().copied();
+                let leaf = self.leaf_indices(first, count).iter().copied();
                 out.extend(leaf.filter(|&k| cone.test_box(&self.prims[k as usize].bounds)));
                 full.set(out.len() > limit);
             },
