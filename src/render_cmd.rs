@@ -67,6 +67,12 @@ pub struct RenderArgs {
     /// parse is reported and the loop waits for the next change.
     #[arg(long, conflicts_with_all = ["deep", "tile", "frames"])]
     pub preview: bool,
+    /// With --preview: each change first writes a draft, the same view rendered at 1/N of
+    /// the width and height (one sample a pixel, each filling an N×N block), in about 1/N²
+    /// of the time; then the full image replaces it. A change of the file while the full
+    /// image renders starts over from the new file. 1 = no draft.
+    #[arg(long, value_name = "N", default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=64))]
+    pub draft: u32,
 }
 
 pub fn run(args: RenderArgs) -> Result<()> {
@@ -223,6 +229,21 @@ fn preview_loop(
             eprintln!("sunshaft: preview: {line}");
         }
     };
+    // The EXR and the PNG, each written to a temporary name and renamed: their names, or
+    // the error (a full disk), the files left as they were.
+    let write = |image: &sunshaft::output::Image| -> Result<Vec<String>> {
+        let exr_name = output.display().to_string();
+        let png_name = png_path.map(|p| p.display().to_string());
+        crate::interrupt::begin_writing();
+        let wrote = exr::write_exr(output, image).with_context(|| format!("writing {exr_name}"));
+        crate::interrupt::after_write(std::slice::from_ref(&exr_name), png_name.as_slice());
+        wrote?;
+        if let Some(p) = png_path {
+            png::write_png(p, image, &png::Preview { exposure: args.exposure })
+                .with_context(|| format!("writing {}", p.display()))?;
+        }
+        Ok(std::iter::once(exr_name).chain(png_name).collect())
+    };
     say(format!("watching {} for changes (Ctrl-C ends)", path.display()));
     let (mut stamp, mut scene) = (first_text, Some(scene));
     loop {
@@ -278,9 +299,32 @@ fn preview_loop(
             say(format!("warning: {w}"));
         }
         let prepared = clock.elapsed().as_secs_f64();
-        let rows = 0..next.camera.height;
-        let (image, _) = match sunshaft::render::render_rows_in(&pool, &next, rows, &|_, _| {}) {
-            Ok(rendered) => rendered,
+        let reused = if reused { ", the beams kept: only the camera changed" } else { "" };
+        // The draft first (where the kept beams serve its smaller camera), then the full
+        // image, which a change of the file stops: the loop starts over from it.
+        match sunshaft::render::preview::draft(&pool, &next, args.draft as usize) {
+            Ok(Some(image)) => match write(&image) {
+                Ok(written) => {
+                    crate::interrupt::working(Vec::new(), format!("wrote {} (a draft)", written.join(" and ")));
+                    say(format!(
+                        "draft (1/{} of the width and height) in {:.2} s (preparation {prepared:.2} s{reused}) → {}",
+                        args.draft,
+                        clock.elapsed().as_secs_f64(),
+                        written.join(" and ")
+                    ));
+                }
+                Err(e) => say(format!("{e:#}")),
+            },
+            Ok(None) => {}
+            Err(e) => say(format!("the draft: {e}")),
+        }
+        let image = match sunshaft::render::preview::render_unless(&pool, &next, &mut || text() != stamp) {
+            Ok(Some(image)) => image,
+            Ok(None) => {
+                say(format!("{} changed while rendering; starting over", path.display()));
+                scene = Some(next);
+                continue;
+            }
             Err(e) => {
                 say(format!("{e}; waiting for the next change"));
                 scene = Some(next);
@@ -290,30 +334,19 @@ fn preview_loop(
         if let Some(w) = reach::dark_image(&next, &image) {
             say(format!("warning: {w}"));
         }
-        let exr_name = output.display().to_string();
-        let png_name = png_path.map(|p| p.display().to_string());
-        // A write that fails (a full disk) is reported, and the loop goes on; the files
-        // stay as they were (each is written to a temporary name, then renamed).
-        crate::interrupt::begin_writing();
-        let wrote = exr::write_exr(output, &image).with_context(|| format!("writing {exr_name}"));
-        crate::interrupt::after_write(std::slice::from_ref(&exr_name), png_name.as_slice());
-        let wrote = wrote.and_then(|()| match png_path {
-            Some(p) => png::write_png(p, &image, &png::Preview { exposure: args.exposure })
-                .with_context(|| format!("writing {}", p.display())),
-            None => Ok(()),
-        });
-        if let Err(e) = wrote {
-            crate::interrupt::working(Vec::new(), "the last complete preview kept".into());
-            say(format!("{e:#}; waiting for the next change"));
-            scene = Some(next);
-            continue;
-        }
-        let written: Vec<String> = std::iter::once(exr_name).chain(png_name).collect();
+        let written = match write(&image) {
+            Ok(written) => written,
+            Err(e) => {
+                crate::interrupt::working(Vec::new(), "the last complete preview kept".into());
+                say(format!("{e:#}; waiting for the next change"));
+                scene = Some(next);
+                continue;
+            }
+        };
         crate::interrupt::working(Vec::new(), format!("wrote {} (complete)", written.join(" and ")));
         say(format!(
-            "rendered in {:.2} s (preparation {prepared:.2} s{}) → {}",
+            "rendered in {:.2} s (preparation {prepared:.2} s{reused}) → {}",
             clock.elapsed().as_secs_f64(),
-            if reused { ", the beams kept: only the camera changed" } else { "" },
             written.join(" and ")
         ));
         scene = Some(next);

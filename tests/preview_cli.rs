@@ -51,15 +51,16 @@ fn the_preview_loop_renders_each_change_until_interrupted() {
     // 1: the first render is written, then the loop watches.
     assert!(preview_lines(&err_path, 1)[0].contains("watching scene.toml"));
     let first = check_exr(&dir.path().join("out.exr"), WIDTH, HEIGHT);
-    // 2: the camera turns (its lowest ray still rising): the beams are kept, and the image
-    // is a fresh still's.
+    // 2: the camera turns (its lowest ray still rising): the beams are kept, a draft at a
+    // quarter of the size is written first, then the image, a fresh still's.
     let turned = SCENE.replace("look_at = [0, -2, -2]", "look_at = [0.8, -2, -1.8]");
     save(&scene, &turned);
+    let lines = preview_lines(&err_path, 3);
     assert!(
-        preview_lines(&err_path, 2)[1].contains("the beams kept"),
-        "{}",
-        std::fs::read_to_string(&err_path).unwrap()
+        lines[1].contains("draft (1/4 of the width and height)") && lines[1].contains("the beams kept"),
+        "{lines:?}"
     );
+    assert!(lines[2].contains("rendered in") && lines[2].contains("the beams kept"), "{lines:?}");
     let second = check_exr(&dir.path().join("out.exr"), WIDTH, HEIGHT);
     assert!(second.pixels != first.pixels, "the view changed");
     std::fs::write(dir.path().join("turned.toml"), &turned).unwrap();
@@ -67,13 +68,14 @@ fn the_preview_loop_renders_each_change_until_interrupted() {
     assert!(check_exr(&dir.path().join("still.exr"), WIDTH, HEIGHT).pixels == second.pixels);
     // 3: a broken file is reported; the loop goes on and the last image stays.
     save(&scene, &format!("{turned}\n[camera\n"));
-    let lines = preview_lines(&err_path, 3);
-    assert!(lines[2].contains("scene.toml") && lines[2].contains("waiting for the next change"), "{lines:?}");
+    let lines = preview_lines(&err_path, 4);
+    assert!(lines[3].contains("scene.toml") && lines[3].contains("waiting for the next change"), "{lines:?}");
     // 4: the sun moves: everything is prepared again.
     let sun = format!("{turned}[sun]\nelevation_deg = 40.0\n");
     save(&scene, &sun);
-    let lines = preview_lines(&err_path, 4);
-    assert!(lines[3].contains("rendered in") && !lines[3].contains("the beams kept"), "{lines:?}");
+    let lines = preview_lines(&err_path, 6);
+    assert!(lines[4].contains("draft") && lines[5].contains("rendered in"), "{lines:?}");
+    assert!(!lines[5].contains("the beams kept"), "{lines:?}");
     assert!(check_exr(&dir.path().join("out.exr"), WIDTH, HEIGHT).pixels != second.pixels);
     // Ctrl-C ends it: exit code 130, the last image complete, no temporary left.
     let status = signal_and_wait(&mut child, "-INT");
@@ -89,4 +91,68 @@ fn preview_needs_the_file_of_a_still() {
     sunshaft_in(dir.path(), &["render", "--preview"]).failure(&["--preview", "scene file"]);
     write_scene(dir.path(), &format!("[shot]\nframes = \"1-2\"\n{SCENE}"), None);
     sunshaft_in(dir.path(), &["render", "scene.toml", "--preview"]).failure(&["--preview", "[shot]"]);
+}
+
+/// A change while the full image renders stops it, and the loop starts over from the new
+/// file (its draft first). The production surface at 480×270, two samples a pixel: its
+/// full image takes seconds on two cores, one of its bands a fifth of that, so the second
+/// change lands while the first's full image renders. Without a draft (`--draft 1`) the
+/// loop writes only full images.
+#[test]
+fn a_change_while_rendering_starts_over_and_draft_1_writes_no_draft() {
+    let dir = tempdir();
+    let logs = tempdir();
+    let err_path = logs.path().join("stderr");
+    let bench = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/bench/frame-131k.toml")).unwrap();
+    let text = bench
+        .replace("width = 1920", "width = 480")
+        .replace("height = 1080", "height = 270")
+        .replace("spp = 1", "spp = 2");
+    assert!(text.contains("width = 480") && text.contains("spp = 2"));
+    let scene = write_scene(dir.path(), &text, None);
+    let mut child = sunshaft(dir.path())
+        .args(["render", "scene.toml", "--preview", "-o", "out.exr", "--no-png"])
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(std::fs::File::create(&err_path).unwrap())
+        .spawn()
+        .unwrap();
+    assert!(preview_lines(&err_path, 1)[0].contains("watching scene.toml"));
+    // The camera turns; once its draft is written, it turns again.
+    let once = text.replace("look_at = [0.0, -11.5, -0.8660254037844386]", "look_at = [0.1, -11.5, -0.87]");
+    save(&scene, &once);
+    assert!(preview_lines(&err_path, 2)[1].contains("draft (1/4"));
+    save(&scene, &once.replace("[0.1, -11.5, -0.87]", "[0.2, -11.5, -0.87]"));
+    let lines = preview_lines(&err_path, 3);
+    assert!(lines[2].contains("scene.toml changed while rendering; starting over"), "{lines:?}");
+    // The new file's draft (the old view's full image was never written).
+    let lines = preview_lines(&err_path, 4);
+    assert!(lines[3].contains("draft (1/4"), "{lines:?}");
+    let status = signal_and_wait(&mut child, "-INT");
+    assert_eq!(status.code(), Some(130));
+    assert_files(dir.path(), &["out.exr", "scene.toml"]);
+
+    // --draft 1: the first image, then each change's full image only.
+    let small = SCENE;
+    let dir = tempdir();
+    let scene = write_scene(dir.path(), small, None);
+    let mut child = sunshaft(dir.path())
+        .args(["render", "scene.toml", "--preview", "--draft", "1", "-o", "out.exr", "--no-png"])
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(std::fs::File::create(&err_path).unwrap())
+        .spawn()
+        .unwrap();
+    assert!(preview_lines(&err_path, 1)[0].contains("watching scene.toml"));
+    save(&scene, &small.replace("look_at = [0, -2, -2]", "look_at = [0.8, -2, -1.8]"));
+    let lines = preview_lines(&err_path, 2);
+    assert!(lines[1].contains("rendered in") && lines[1].contains("the beams kept"), "{lines:?}");
+    std::thread::sleep(Duration::from_millis(300));
+    let lines = preview_lines(&err_path, 2);
+    assert_eq!(lines.len(), 2, "no draft line: {lines:?}");
+    assert_eq!(signal_and_wait(&mut child, "-INT").code(), Some(130));
+    // A draft factor of 0 is a usage error.
+    let run = sunshaft_in(dir.path(), &["render", "--preview", "--draft", "0"]);
+    assert_eq!(run.status.code(), Some(2), "{}", run.describe());
+    assert!(run.stderr.contains("--draft") && run.stderr.contains("'0'"), "{}", run.describe());
 }

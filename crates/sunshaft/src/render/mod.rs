@@ -17,6 +17,7 @@
 
 pub mod deep;
 pub mod packet;
+pub mod preview;
 
 use crate::accel::{PACKET, Query};
 use crate::base::Ray;
