@@ -313,7 +313,11 @@ fn preview_loop(
                         written.join(" and ")
                     ));
                 }
-                Err(e) => say(format!("{e:#}")),
+                Err(e) => {
+                    // Back to rendering: an interrupt ends the run at once again.
+                    crate::interrupt::working(Vec::new(), "the files as last written kept".into());
+                    say(format!("{e:#}"));
+                }
             },
             Ok(None) => {}
             Err(e) => say(format!("the draft: {e}")),
