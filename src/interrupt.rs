@@ -116,10 +116,16 @@ pub fn begin_writing() {
 /// After writing one output: if an interrupt came, stops the run, naming the files
 /// `written` so far (complete) and those `skipped`.
 pub fn after_write(written: &[String], skipped: &[String]) {
+    after_write_as(written, skipped, "complete");
+}
+
+/// [`after_write`], the files `written` described as `what` ("complete", or "a draft" for
+/// the preview loop's draft image).
+pub fn after_write_as(written: &[String], skipped: &[String], what: &str) {
     if matches!(lock().as_ref(), Some(Phase::Writing { interrupted: true })) {
         let kept = written.join(" and ");
         let rest = if skipped.is_empty() { String::new() } else { format!("; not written: {}", skipped.join(", ")) };
-        eprintln!("sunshaft: interrupted: wrote {kept} (complete){rest}");
+        eprintln!("sunshaft: interrupted: wrote {kept} ({what}){rest}");
         exit();
     }
 }

@@ -67,11 +67,12 @@ pub struct RenderArgs {
     /// parse is reported and the loop waits for the next change.
     #[arg(long, conflicts_with_all = ["deep", "tile", "frames"])]
     pub preview: bool,
-    /// With --preview: each change first writes a draft, the same view rendered at 1/N of
-    /// the width and height (one sample a pixel, each filling an N×N block), in about 1/N²
-    /// of the time; then the full image replaces it. A change of the file while the full
-    /// image renders starts over from the new file. 1 = no draft.
-    #[arg(long, value_name = "N", default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=64))]
+    /// With --preview: each change first writes a draft, the same view through a camera of
+    /// 1/N the width and height (one sample a pixel, each filling an N×N block; at N = 4 in
+    /// about a sixth of the time on the production surface), then the full image replaces
+    /// it. A change of the file to another valid scene while the full image renders starts
+    /// over from it. 1 = no draft.
+    #[arg(long, value_name = "N", default_value_t = 4, requires = "preview", value_parser = clap::value_parser!(u32).range(1..=64))]
     pub draft: u32,
 }
 
@@ -229,30 +230,33 @@ fn preview_loop(
             eprintln!("sunshaft: preview: {line}");
         }
     };
-    // The EXR and the PNG, each written to a temporary name and renamed: their names, or
-    // the error (a full disk), the files left as they were.
-    let write = |image: &sunshaft::output::Image| -> Result<Vec<String>> {
+    // The EXR and the PNG of a draft or of the image (`what`), each written to a temporary
+    // name and renamed: their names, or the error (a full disk), the files left as they were.
+    let write = |image: &sunshaft::output::Image, what: &str| -> Result<Vec<String>> {
         let exr_name = output.display().to_string();
         let png_name = png_path.map(|p| p.display().to_string());
         crate::interrupt::begin_writing();
-        let wrote = exr::write_exr(output, image).with_context(|| format!("writing {exr_name}"));
-        crate::interrupt::after_write(std::slice::from_ref(&exr_name), png_name.as_slice());
-        wrote?;
+        exr::write_exr(output, image).with_context(|| format!("writing {exr_name} ({what})"))?;
+        crate::interrupt::after_write_as(std::slice::from_ref(&exr_name), png_name.as_slice(), what);
         if let Some(p) = png_path {
             png::write_png(p, image, &png::Preview { exposure: args.exposure })
-                .with_context(|| format!("writing {}", p.display()))?;
+                .with_context(|| format!("writing {} ({what})", p.display()))?;
         }
         Ok(std::iter::once(exr_name).chain(png_name).collect())
     };
     say(format!("watching {} for changes (Ctrl-C ends)", path.display()));
     let (mut stamp, mut scene) = (first_text, Some(scene));
+    // Whether the last image was stopped by a change (so the files may hold its draft): the
+    // file is read again even if its text is back to what was rendered (an editor that
+    // rewrites a file with the same text).
+    let mut stopped = false;
     loop {
         std::thread::sleep(std::time::Duration::from_millis(100));
         let now = text();
-        if now == stamp {
+        if now == stamp && !stopped {
             continue;
         }
-        stamp = now;
+        (stamp, stopped) = (now, false);
         let clock = Instant::now();
         let options = ShotOptions { frames: None, output: None, deep: None };
         let desc = match file::load_scene(path, &args.set).and_then(|d| Shot::new(d, options)) {
@@ -301,10 +305,13 @@ fn preview_loop(
         let prepared = clock.elapsed().as_secs_f64();
         let reused = if reused { ", the beams kept: only the camera changed" } else { "" };
         // The draft first (where the kept beams serve its smaller camera), then the full
-        // image, which a change of the file stops: the loop starts over from it.
+        // image, which a change of the file to another valid scene stops (a half-edited
+        // file that does not parse lets it finish): the loop starts over from the file.
+        let mut drafted = false;
         match sunshaft::render::preview::draft(&pool, &next, args.draft as usize) {
-            Ok(Some(image)) => match write(&image) {
+            Ok(Some(image)) => match write(&image, "a draft") {
                 Ok(written) => {
+                    drafted = true;
                     crate::interrupt::working(Vec::new(), format!("wrote {} (a draft)", written.join(" and ")));
                     say(format!(
                         "draft (1/{} of the width and height) in {:.2} s (preparation {prepared:.2} s{reused}) → {}",
@@ -316,17 +323,18 @@ fn preview_loop(
                 Err(e) => {
                     // Back to rendering: an interrupt ends the run at once again.
                     crate::interrupt::working(Vec::new(), "the files as last written kept".into());
-                    say(format!("{e:#}"));
+                    say(format!("{e:#}; rendering the full image"));
                 }
             },
             Ok(None) => {}
-            Err(e) => say(format!("the draft: {e}")),
+            Err(e) => say(format!("the draft: {e}; rendering the full image")),
         }
-        let image = match sunshaft::render::preview::render_unless(&pool, &next, &mut || text() != stamp) {
+        let mut changed = || text() != stamp && file::load_scene(path, &args.set).is_ok();
+        let image = match sunshaft::render::preview::render_unless(&pool, &next, &mut changed) {
             Ok(Some(image)) => image,
             Ok(None) => {
                 say(format!("{} changed while rendering; starting over", path.display()));
-                scene = Some(next);
+                (scene, stopped) = (Some(next), true);
                 continue;
             }
             Err(e) => {
@@ -338,10 +346,11 @@ fn preview_loop(
         if let Some(w) = reach::dark_image(&next, &image) {
             say(format!("warning: {w}"));
         }
-        let written = match write(&image) {
+        let written = match write(&image, "complete") {
             Ok(written) => written,
             Err(e) => {
-                crate::interrupt::working(Vec::new(), "the last complete preview kept".into());
+                let kept = if drafted { "the draft kept" } else { "the last complete preview kept" };
+                crate::interrupt::working(Vec::new(), kept.into());
                 say(format!("{e:#}; waiting for the next change"));
                 scene = Some(next);
                 continue;

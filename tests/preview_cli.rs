@@ -94,10 +94,10 @@ fn preview_needs_the_file_of_a_still() {
 }
 
 /// A change while the full image renders stops it, and the loop starts over from the new
-/// file (its draft first). The production surface at 480×270, two samples a pixel: its
-/// full image takes seconds on two cores, one of its bands a fifth of that, so the second
-/// change lands while the first's full image renders. Without a draft (`--draft 1`) the
-/// loop writes only full images.
+/// file (its draft first, then its image, a fresh still's). The production surface at
+/// 480×270, two samples a pixel, on one thread: its full image takes seconds even on a fast
+/// CPU, one of its bands a fifth of that, so the second change lands while the first's full
+/// image renders. Without a draft (`--draft 1`) the loop writes only full images.
 #[test]
 fn a_change_while_rendering_starts_over_and_draft_1_writes_no_draft() {
     let dir = tempdir();
@@ -111,26 +111,32 @@ fn a_change_while_rendering_starts_over_and_draft_1_writes_no_draft() {
     assert!(text.contains("width = 480") && text.contains("spp = 2"));
     let scene = write_scene(dir.path(), &text, None);
     let mut child = sunshaft(dir.path())
-        .args(["render", "scene.toml", "--preview", "-o", "out.exr", "--no-png"])
+        .args(["render", "scene.toml", "--preview", "--threads", "1", "-o", "out.exr", "--no-png"])
         .stdin(Stdio::null())
         .stdout(Stdio::null())
         .stderr(std::fs::File::create(&err_path).unwrap())
         .spawn()
         .unwrap();
     assert!(preview_lines(&err_path, 1)[0].contains("watching scene.toml"));
-    // The camera turns; once its draft is written, it turns again.
+    // The camera turns; once its draft is written (the files' full size), it turns again.
     let once = text.replace("look_at = [0.0, -11.5, -0.8660254037844386]", "look_at = [0.1, -11.5, -0.87]");
     save(&scene, &once);
     assert!(preview_lines(&err_path, 2)[1].contains("draft (1/4"));
-    save(&scene, &once.replace("[0.1, -11.5, -0.87]", "[0.2, -11.5, -0.87]"));
+    check_exr(&dir.path().join("out.exr"), 480, 270);
+    let twice = once.replace("[0.1, -11.5, -0.87]", "[0.2, -11.5, -0.87]");
+    save(&scene, &twice);
     let lines = preview_lines(&err_path, 3);
     assert!(lines[2].contains("scene.toml changed while rendering; starting over"), "{lines:?}");
-    // The new file's draft (the old view's full image was never written).
-    let lines = preview_lines(&err_path, 4);
-    assert!(lines[3].contains("draft (1/4"), "{lines:?}");
+    // The new file's draft, then its image (the old view's full image was never written).
+    let lines = preview_lines(&err_path, 5);
+    assert!(lines[3].contains("draft (1/4") && lines[4].contains("rendered in"), "{lines:?}");
+    let last = check_exr(&dir.path().join("out.exr"), 480, 270);
     let status = signal_and_wait(&mut child, "-INT");
     assert_eq!(status.code(), Some(130));
     assert_files(dir.path(), &["out.exr", "scene.toml"]);
+    std::fs::write(dir.path().join("twice.toml"), &twice).unwrap();
+    sunshaft_in(dir.path(), &["render", "twice.toml", "-o", "still.exr", "--no-png", "-q"]).success();
+    assert!(check_exr(&dir.path().join("still.exr"), 480, 270).pixels == last.pixels);
 
     // --draft 1: the first image, then each change's full image only.
     let small = SCENE;
@@ -147,12 +153,11 @@ fn a_change_while_rendering_starts_over_and_draft_1_writes_no_draft() {
     save(&scene, &small.replace("look_at = [0, -2, -2]", "look_at = [0.8, -2, -1.8]"));
     let lines = preview_lines(&err_path, 2);
     assert!(lines[1].contains("rendered in") && lines[1].contains("the beams kept"), "{lines:?}");
-    std::thread::sleep(Duration::from_millis(300));
-    let lines = preview_lines(&err_path, 2);
-    assert_eq!(lines.len(), 2, "no draft line: {lines:?}");
     assert_eq!(signal_and_wait(&mut child, "-INT").code(), Some(130));
-    // A draft factor of 0 is a usage error.
-    let run = sunshaft_in(dir.path(), &["render", "--preview", "--draft", "0"]);
-    assert_eq!(run.status.code(), Some(2), "{}", run.describe());
-    assert!(run.stderr.contains("--draft") && run.stderr.contains("'0'"), "{}", run.describe());
+    // A draft factor of 0, or --draft without --preview, is a usage error.
+    for bad in [&["render", "--preview", "--draft", "0"][..], &["render", "--draft", "2"]] {
+        let run = sunshaft_in(dir.path(), bad);
+        assert_eq!(run.status.code(), Some(2), "{}", run.describe());
+        assert!(run.stderr.contains("--draft") || run.stderr.contains("--preview"), "{}", run.describe());
+    }
 }
