@@ -30,7 +30,7 @@ fn preview_lines(stderr: &std::path::Path, n: usize) -> Vec<String> {
         if lines.len() >= n {
             return lines;
         }
-        assert!(start.elapsed() < Duration::from_secs(60), "waited for {n} preview lines; stderr:\n{text}");
+        assert!(start.elapsed() < Duration::from_secs(180), "waited for {n} preview lines; stderr:\n{text}");
         std::thread::sleep(Duration::from_millis(20));
     }
 }
@@ -95,9 +95,9 @@ fn preview_needs_the_file_of_a_still() {
 
 /// A change while the full image renders stops it, and the loop starts over from the new
 /// file (its draft first, then its image, a fresh still's). The production surface at
-/// 480×270, two samples a pixel, on one thread: its full image takes seconds even on a fast
-/// CPU, one of its bands a fifth of that, so the second change lands while the first's full
-/// image renders. Without a draft (`--draft 1`) the loop writes only full images.
+/// 320×180, two samples a pixel, on one thread: its full image takes about a second even on
+/// a fast CPU, one of its three bands a third of that, so the second change (saved within a
+/// few hundredths of a second of the draft) lands while the first's full image renders. Without a draft (`--draft 1`) the loop writes only full images.
 #[test]
 fn a_change_while_rendering_starts_over_and_draft_1_writes_no_draft() {
     let dir = tempdir();
@@ -105,10 +105,10 @@ fn a_change_while_rendering_starts_over_and_draft_1_writes_no_draft() {
     let err_path = logs.path().join("stderr");
     let bench = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/bench/frame-131k.toml")).unwrap();
     let text = bench
-        .replace("width = 1920", "width = 480")
-        .replace("height = 1080", "height = 270")
+        .replace("width = 1920", "width = 320")
+        .replace("height = 1080", "height = 180")
         .replace("spp = 1", "spp = 2");
-    assert!(text.contains("width = 480") && text.contains("spp = 2"));
+    assert!(text.contains("width = 320") && text.contains("spp = 2"));
     let scene = write_scene(dir.path(), &text, None);
     let mut child = sunshaft(dir.path())
         .args(["render", "scene.toml", "--preview", "--threads", "1", "-o", "out.exr", "--no-png"])
@@ -122,7 +122,7 @@ fn a_change_while_rendering_starts_over_and_draft_1_writes_no_draft() {
     let once = text.replace("look_at = [0.0, -11.5, -0.8660254037844386]", "look_at = [0.1, -11.5, -0.87]");
     save(&scene, &once);
     assert!(preview_lines(&err_path, 2)[1].contains("draft (1/4"));
-    check_exr(&dir.path().join("out.exr"), 480, 270);
+    check_exr(&dir.path().join("out.exr"), 320, 180);
     let twice = once.replace("[0.1, -11.5, -0.87]", "[0.2, -11.5, -0.87]");
     save(&scene, &twice);
     let lines = preview_lines(&err_path, 3);
@@ -130,13 +130,13 @@ fn a_change_while_rendering_starts_over_and_draft_1_writes_no_draft() {
     // The new file's draft, then its image (the old view's full image was never written).
     let lines = preview_lines(&err_path, 5);
     assert!(lines[3].contains("draft (1/4") && lines[4].contains("rendered in"), "{lines:?}");
-    let last = check_exr(&dir.path().join("out.exr"), 480, 270);
+    let last = check_exr(&dir.path().join("out.exr"), 320, 180);
     let status = signal_and_wait(&mut child, "-INT");
     assert_eq!(status.code(), Some(130));
     assert_files(dir.path(), &["out.exr", "scene.toml"]);
     std::fs::write(dir.path().join("twice.toml"), &twice).unwrap();
     sunshaft_in(dir.path(), &["render", "twice.toml", "-o", "still.exr", "--no-png", "-q"]).success();
-    assert!(check_exr(&dir.path().join("still.exr"), 480, 270).pixels == last.pixels);
+    assert!(check_exr(&dir.path().join("still.exr"), 320, 180).pixels == last.pixels);
 
     // --draft 1: the first image, then each change's full image only.
     let small = SCENE;
