@@ -35,21 +35,30 @@ fn preview_lines(stderr: &std::path::Path, n: usize) -> Vec<String> {
     }
 }
 
+/// Starts `sunshaft render scene.toml --preview` in `dir` with `extra` arguments (writing
+/// out.exr, no PNG), its stderr to `err_path`, and waits until the loop watches the file.
+fn start_preview(dir: &std::path::Path, extra: &[&str], err_path: &std::path::Path) -> std::process::Child {
+    let child = sunshaft(dir)
+        .args(["render", "scene.toml", "--preview"])
+        .args(extra)
+        .args(["-o", "out.exr", "--no-png"])
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(std::fs::File::create(err_path).unwrap())
+        .spawn()
+        .unwrap();
+    assert!(preview_lines(err_path, 1)[0].contains("watching scene.toml"));
+    child
+}
+
 #[test]
 fn the_preview_loop_renders_each_change_until_interrupted() {
     let dir = tempdir();
     let logs = tempdir();
     let err_path = logs.path().join("stderr");
     let scene = write_scene(dir.path(), SCENE, None);
-    let mut child = sunshaft(dir.path())
-        .args(["render", "scene.toml", "--preview", "-o", "out.exr", "--no-png"])
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(std::fs::File::create(&err_path).unwrap())
-        .spawn()
-        .unwrap();
     // 1: the first render is written, then the loop watches.
-    assert!(preview_lines(&err_path, 1)[0].contains("watching scene.toml"));
+    let mut child = start_preview(dir.path(), &[], &err_path);
     let first = check_exr(&dir.path().join("out.exr"), WIDTH, HEIGHT);
     // 2: the camera turns (its lowest ray still rising): the beams are kept, a draft at a
     // quarter of the size is written first, then the image, a fresh still's.
@@ -110,14 +119,7 @@ fn a_change_while_rendering_starts_over_and_draft_1_writes_no_draft() {
         .replace("spp = 1", "spp = 2");
     assert!(text.contains("width = 320") && text.contains("spp = 2"));
     let scene = write_scene(dir.path(), &text, None);
-    let mut child = sunshaft(dir.path())
-        .args(["render", "scene.toml", "--preview", "--threads", "1", "-o", "out.exr", "--no-png"])
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(std::fs::File::create(&err_path).unwrap())
-        .spawn()
-        .unwrap();
-    assert!(preview_lines(&err_path, 1)[0].contains("watching scene.toml"));
+    let mut child = start_preview(dir.path(), &["--threads", "1"], &err_path);
     // The camera turns; once its draft is written (the files' full size), it turns again.
     let once = text.replace("look_at = [0.0, -11.5, -0.8660254037844386]", "look_at = [0.1, -11.5, -0.87]");
     save(&scene, &once);
@@ -142,14 +144,7 @@ fn a_change_while_rendering_starts_over_and_draft_1_writes_no_draft() {
     let small = SCENE;
     let dir = tempdir();
     let scene = write_scene(dir.path(), small, None);
-    let mut child = sunshaft(dir.path())
-        .args(["render", "scene.toml", "--preview", "--draft", "1", "-o", "out.exr", "--no-png"])
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(std::fs::File::create(&err_path).unwrap())
-        .spawn()
-        .unwrap();
-    assert!(preview_lines(&err_path, 1)[0].contains("watching scene.toml"));
+    let mut child = start_preview(dir.path(), &["--draft", "1"], &err_path);
     save(&scene, &small.replace("look_at = [0, -2, -2]", "look_at = [0.8, -2, -1.8]"));
     let lines = preview_lines(&err_path, 2);
     assert!(lines[1].contains("rendered in") && lines[1].contains("the beams kept"), "{lines:?}");
